@@ -61,11 +61,13 @@ sim:
   seed: 20261213               # seed of every random stream of the simulator
   sensors:                     # measurement models (docs/simulation.md, sensor models)
     ball_position:             # triangulated ball position
+      period: 0.005            # one sample per camera frame, 200 Hz [s]
       latency_min: 0.008       # capture to arrival, uniform between min and max [s]
       latency_max: 0.012       # [s]
       noise_std: 0.002         # zero-mean Gaussian, per axis [m]
       dropout: 0.01            # probability that a sample is lost [-]
     spin:
+      period: 0.005            # one estimate per 200 Hz frame [s]
       latency_min: 0.020       # [s]
       latency_max: 0.040       # [s]
       dropout: 0.05            # [-]
@@ -88,6 +90,41 @@ sim:
   table_perturbation:          # after each table contact, on every component
     v_std: 0.05                # [m/s]
     w_std: 3.0                 # [rad/s]
+  robot:                       # the simulated robot (docs/simulation.md, world)
+    urdf: config/robot/ace.urdf                 # relative to the working directory
+    collision: config/robot/collision.yaml      # collision geometry, relative to the working directory
+    ready:                     # the pose it waits in, per joint in joint order [m] or [rad]:
+      rail_y: 0.0              # racket face centre at (-1.6, -0.03, 0.21), facing +x, handle up
+      rail_x: 0.4
+      shoulder_pan: -0.06
+      shoulder_lift: 0.0
+      elbow: 1.5708
+      wrist_1: 1.5708
+      wrist_2: 0.0
+      wrist_3: 3.0816
+    racket:                    # the blade the ball can hit: a disc on the racket frame's z axis
+      radius: 0.08             # [m]
+      thickness: 0.01          # blade and rubbers; each face thickness/2 from the centre plane [m]
+    collision_margin: 0.0      # a commanded pose closer than this to a collision ends the episode [m]
+  episode:
+    max_duration: 3.0          # longest episode [s]
+    pass_margin: 0.1           # the ball has passed once this far behind the racket face centre (-x) [m]
+    gap: 0.1                   # pause between episodes, at least every sensor's latency_max [s]
+  reward:                      # eq. 10 (docs/simulation.md, rewards)
+    miss: -1.0                 # R_miss at zero closest ball-racket distance [-]
+    miss_distance_weight: 1.0  # R_miss loses this per metre of closest distance [1/m]
+    miss_distance_cap: 1.0     # distance counted at most [m]
+    collision: -2.0            # reward when a commanded pose collides [-]
+    hit_not_returned: 0.0      # R_hit-not-returned [-]
+    returned: 1.0              # R_hit-returned before the skill terms [-]
+    placement_scale: 1.525     # |y_landing - y_desired| at which the placement term reaches 0 [m]
+    spin_scale: 100.0          # ball-frame w_y at landing that makes the spin term 1 [rad/s]
+  scripted:                    # the scripted robot of `ace-tool sim run --robot scripted`
+    strike_x: -1.5             # it meets the ball where it crosses this plane after its bounce [m]
+    swing_time: 0.3            # from the ready pose to the hit [s]
+    follow_time: 0.15          # from the hit back to rest [s]
+    target_depth: 0.9          # aimed landing |x| on the opponent's half [m]
+    face_tilt_deg: 10.0        # racket face normal above the horizontal [deg]
 
 log:
   compression: zstd        # MCAP chunk compression: zstd or none

@@ -1,7 +1,7 @@
 # Benchmark cases are an OBJECT library so that their static registrations survive linking into
 # both `ace-bench` (Google Benchmark's own main) and `ace-tool bench`.
 add_library(ace_bench_cases OBJECT bench/bench_config.cpp bench/physics_bench.cpp bench/mcap_bench.cpp
-            bench/robot_bench.cpp bench/collision_bench.cpp)
+            bench/robot_bench.cpp bench/collision_bench.cpp bench/sim_bench.cpp)
 target_include_directories(ace_bench_cases PUBLIC bench)
 # The collision benchmark reads the robot's URDF and geometry from the source tree.
 target_compile_definitions(ace_bench_cases PRIVATE ACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

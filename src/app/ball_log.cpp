@@ -8,14 +8,10 @@
 #include <BallContact.h>
 #include <BallState.h>
 #include "ace/msgs/cdr.hpp"
-#include "ace/msgs/schema.hpp"
+#include "log_channels.hpp"
 
 namespace ace::app {
 namespace {
-
-std::array<double, 3> ToArray(const Eigen::Vector3d& x) {
-  return {x.x(), x.y(), x.z()};
-}
 
 msgs::ContactSurface ToMsg(physics::ContactSurface surface) {
   switch (surface) {
@@ -29,18 +25,6 @@ msgs::ContactSurface ToMsg(physics::ContactSurface surface) {
       return msgs::CONTACT_RACKET;
   }
   return msgs::CONTACT_TABLE;
-}
-
-std::uint16_t AddTypedChannel(io::McapWriter& writer, std::string_view type,
-                              std::string_view topic) {
-  const std::string_view idl = msgs::IdlSchemaText(type).value();
-  const std::uint16_t schema = writer.AddSchema(
-      type, "omgidl", std::as_bytes(std::span<const char>(idl.data(), idl.size())));
-  return writer.AddChannel(schema, topic, "cdr");
-}
-
-std::uint64_t LogTime(std::int64_t stamp_ns) {
-  return stamp_ns < 0 ? 0 : static_cast<std::uint64_t>(stamp_ns);
 }
 
 }  // namespace

@@ -62,6 +62,7 @@ AceConfig ParseAceConfig(const core::ConfigDocument& document) {
   const core::ConfigNode sim = root.Child("sim");
   config.sim = sim::ParseSensorModelsConfig(sim);
   config.shots = sim::ParseShotSamplingConfig(sim.Child("shots"));
+  config.world = sim::ParseSimConfig(sim, config.sim);
   sim.ExpectNoOtherKeys();
   config.log = ParseLogOptions(root.Child("log"));
   config.demo = ParseDemoConfig(root.Child("demo"));

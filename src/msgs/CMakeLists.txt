@@ -3,7 +3,8 @@
 # into the library as the `omgidl` schema data that MCAP files carry.
 find_package(fastrtps REQUIRED)
 
-set(ace_msgs_idl BallState BallContact)
+set(ace_msgs_idl BallState BallContact TruthBall TruthRobot TruthEvent BallPositionMeasurement
+                  SpinMeasurement)
 set(gen_dir ${CMAKE_BINARY_DIR}/generated/ace/msgs)
 file(MAKE_DIRECTORY ${gen_dir})
 

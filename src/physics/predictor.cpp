@@ -142,6 +142,18 @@ double BallPredictor::LocateContact(Surface surface, const BallState& s, double 
 
 TrajectoryEnd BallPredictor::Advance(BallState& state, double& t, double t_to,
                                      std::vector<ContactEvent>* events) const {
+  return AdvanceImpl(state, t, t_to, events, nullptr);
+}
+
+TrajectoryEnd BallPredictor::AdvanceToContact(BallState& state, double& t, double t_to,
+                                              std::optional<ContactEvent>& contact) const {
+  contact.reset();
+  return AdvanceImpl(state, t, t_to, nullptr, &contact);
+}
+
+TrajectoryEnd BallPredictor::AdvanceImpl(BallState& state, double& t, double t_to,
+                                         std::vector<ContactEvent>* events,
+                                         std::optional<ContactEvent>* first_contact) const {
   constexpr Surface kSurfaces[] = {Surface::kTable, Surface::kNetPlane, Surface::kNetTop,
                                    Surface::kFloor};
   const double max_step = params_.integration.max_step;
@@ -223,6 +235,10 @@ TrajectoryEnd BallPredictor::Advance(BallState& state, double& t, double t_to,
     event.w = at.w;
     if (events != nullptr) events->push_back(event);
     state = at;
+    if (first_contact != nullptr) {
+      *first_contact = event;
+      return end;
+    }
     if (end != TrajectoryEnd::kTimeLimit) return end;
     // The limit counts the prediction's contacts when they are recorded, else this call's.
     const std::size_t recorded = events != nullptr ? events->size() : ++contacts;

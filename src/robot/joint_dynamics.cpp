@@ -132,6 +132,16 @@ void RobotJointDynamics::Step(std::span<const JointCommand> commands, std::span<
     out[i] = joints_[i].Step(commands[i]);
 }
 
+void RobotJointDynamics::Reset(std::span<const JointState> states) {
+  if (states.size() != joints_.size()) {
+    throw std::invalid_argument("RobotJointDynamics::Reset: expected " +
+                                std::to_string(joints_.size()) + " states, got " +
+                                std::to_string(states.size()));
+  }
+  for (std::size_t i = 0; i < joints_.size(); ++i)
+    joints_[i].Reset(states[i]);
+}
+
 JointDynamicsConfig ParseJointDynamicsConfig(const core::ConfigNode& section) {
   using core::NumberRange;
   JointDynamicsConfig config;

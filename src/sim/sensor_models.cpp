@@ -165,6 +165,7 @@ SensorModelsConfig ParseSensorModelsConfig(const core::ConfigNode& sim) {
 
   const core::ConfigNode ball = sensors.Child("ball_position");
   BallPositionSensorParams& b = c.ball_position;
+  b.period = ball.Number("period", NumberRange::Positive(1.0), "s");
   ReadLatency(ball, b.latency_min, b.latency_max);
   b.noise_std = ball.Number("noise_std", NumberRange::NonNegative(1.0), "m");
   b.dropout = ball.Number("dropout", probability);
@@ -172,6 +173,7 @@ SensorModelsConfig ParseSensorModelsConfig(const core::ConfigNode& sim) {
 
   const core::ConfigNode spin = sensors.Child("spin");
   SpinSensorParams& s = c.spin;
+  s.period = spin.Number("period", NumberRange::Positive(1.0), "s");
   ReadLatency(spin, s.latency_min, s.latency_max);
   s.dropout = spin.Number("dropout", probability);
   s.dropout_after_contact = spin.Number("dropout_after_contact", probability);

@@ -1,1 +1,2 @@
-ace_add_tests(sim SOURCES sensor_models_test.cpp shots_test.cpp DEPS ace_sim ace_test_fixtures)
+ace_add_tests(sim SOURCES sensor_models_test.cpp shots_test.cpp world_test.cpp episode_test.cpp
+              DEPS ace_sim ace_test_fixtures)

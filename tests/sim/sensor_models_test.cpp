@@ -30,11 +30,13 @@ constexpr const char* kSimConfig = R"(sim:
   seed: 20261213               # seed of every random stream of the simulator
   sensors:
     ball_position:             # triangulated ball position (paper: Simulation, sensor models)
+      period: 0.005            # [s]
       latency_min: 0.008       # [s]
       latency_max: 0.012       # [s]
       noise_std: 0.002         # per axis [m]
       dropout: 0.01            # [-]
     spin:
+      period: 0.005            # [s]
       latency_min: 0.020       # [s]
       latency_max: 0.040       # [s]
       dropout: 0.05            # [-]
@@ -486,6 +488,8 @@ TEST(SensorModels, MeasuringAndPerturbingDoNotAllocate) {
 TEST(SensorModelsConfig, ParsesEveryValueOfTheSimSection) {
   const SensorModelsConfig c = DefaultConfig();
   EXPECT_EQ(c.seed, 20261213u);
+  EXPECT_EQ(c.ball_position.period, 0.005);
+  EXPECT_EQ(c.spin.period, 0.005);
   EXPECT_EQ(c.ball_position.latency_min, 0.008);
   EXPECT_EQ(c.ball_position.latency_max, 0.012);
   EXPECT_EQ(c.ball_position.noise_std, 0.002);
@@ -535,7 +539,7 @@ TEST(SensorModelsConfig, UnknownKeysInTheSensorSectionsAreRejected) {
     ParseSensorModelsConfig(doc.Root().Child("sim"));
     ADD_FAILURE() << "no error";
   } catch (const core::ConfigError& e) {
-    EXPECT_THAT(e.what(), AllOf(HasSubstr("typo.yaml:13"),
+    EXPECT_THAT(e.what(), AllOf(HasSubstr("typo.yaml:15"),
                                 HasSubstr("sim.sensors.spin.dropout_afterwards: unknown key")));
   }
   // Other keys of `sim` belong to other models and are left for the parser of the whole section.

@@ -1,5 +1,6 @@
 // `ace-tool sim shots`: sampled initial states come out as a shot CSV that reads back, every
-// one valid, and the same seed gives the same file.
+// one valid, and the same seed gives the same file. `sim run` records episodes, `sim stats`
+// reads them back.
 #include <fstream>
 #include <string>
 
@@ -13,11 +14,14 @@
 namespace ace::test {
 namespace {
 
-// The tool resolves dataset paths against the working directory; tests run elsewhere.
+// The tool resolves data paths against the working directory; tests run elsewhere.
 std::string Datasets() {
   const std::string shots = std::string(ACE_SOURCE_DIR) + "/config/shots/";
+  const std::string robot = std::string(ACE_SOURCE_DIR) + "/config/robot/";
   return "--set sim.shots.synthetic_file=" + shots +
-         "synthetic.csv --set sim.shots.human_file=" + shots + "human.csv ";
+         "synthetic.csv --set sim.shots.human_file=" + shots + "human.csv " +
+         "--set sim.robot.urdf=" + robot + "ace.urdf --set sim.robot.collision=" + robot +
+         "collision.yaml ";
 }
 
 TEST(SimCli, ShotsAreValidCsvAndReproducible) {
@@ -33,6 +37,46 @@ TEST(SimCli, ShotsAreValidCsvAndReproducible) {
   }
   EXPECT_EQ(RunTool(Datasets() + "sim shots --n 50 --seed 11").out, first.out);
   EXPECT_NE(RunTool(Datasets() + "sim shots --n 50 --seed 12").out, first.out);
+}
+
+TEST(SimCli, RunRecordsEpisodesThatStatsReadsBack) {
+  const auto log = TestDir() / "run.mcap";
+  const ToolResult run =
+      RunTool(Datasets() + "sim run --shots 8 --robot scripted --seed 3 --out " + log.string());
+  ASSERT_EQ(run.status, 0) << run.err;
+  EXPECT_THAT(run.out, ::testing::HasSubstr("8 episodes, robot scripted, seed 3"));
+  EXPECT_THAT(run.out, ::testing::HasSubstr("hit_returned"));
+  EXPECT_THAT(run.out, ::testing::HasSubstr("x real time"));
+  const std::string first = ReadText(log);
+
+  const ToolResult stats = RunTool("sim stats " + log.string());
+  ASSERT_EQ(stats.status, 0) << stats.err;
+  EXPECT_THAT(stats.out, ::testing::HasSubstr(" 8 episodes"));
+  EXPECT_THAT(stats.out, ::testing::HasSubstr("ball position ("));
+  EXPECT_THAT(stats.out, ::testing::HasSubstr("magnitude bias [rad/s]"));
+  // The seed given on the command line is the one the log records and replays with.
+  const ToolResult info = RunTool("log cat " + log.string() + " --topic /truth/events");
+  EXPECT_EQ(info.status, 0);
+  ASSERT_EQ(
+      RunTool(Datasets() + "sim run --shots 8 --robot scripted --seed 3 --out " + log.string())
+          .status,
+      0);
+  EXPECT_EQ(ReadText(log), first);
+}
+
+TEST(SimCli, RunAndStatsRefuseBadArguments) {
+  EXPECT_NE(RunTool(Datasets() + "sim run --shots 2").status, 0);  // no --out
+  const ToolResult robot = RunTool(Datasets() + "sim run --shots 2 --robot dancing --out " +
+                                   (TestDir() / "x.mcap").string());
+  EXPECT_NE(robot.status, 0);
+  EXPECT_THAT(robot.err, ::testing::HasSubstr("dancing"));
+  const ToolResult missing = RunTool("sim stats /nonexistent.mcap");
+  EXPECT_EQ(missing.status, 1);
+  EXPECT_THAT(missing.err, ::testing::HasSubstr("/nonexistent.mcap"));
+  const ToolResult urdf = RunTool(Datasets() + "--set sim.robot.urdf=/nonexistent.urdf sim run " +
+                                  "--shots 1 --out " + (TestDir() / "y.mcap").string());
+  EXPECT_EQ(urdf.status, 2);
+  EXPECT_THAT(urdf.err, ::testing::HasSubstr("/nonexistent.urdf"));
 }
 
 TEST(SimCli, MissingDatasetIsAConfigurationError) {

@@ -1,7 +1,7 @@
 // A predicted rally. Each player strikes where the ball crosses |x| = plane_x after bouncing on
-// their half, with the racket face tilted up by face_tilt_deg and turned towards an aimed point
-// on the other half; the racket speed along the face normal is found by bisection on the
-// predicted landing depth. This is a demonstration of the models, not the robot's striker.
+// their half with sim::StrikeSolver: the racket face tilted up by face_tilt_deg and turned
+// towards an aimed point on the other half, the racket speed along the face normal found by
+// bisection on the predicted landing depth. A demonstration of the models, not the striker.
 #include "demo_command.hpp"
 
 #include <cmath>
@@ -18,6 +18,7 @@
 #include "ace/physics/contact.hpp"
 #include "ace/physics/predictor.hpp"
 #include "ace/physics/racket_model.hpp"
+#include "ace/sim/strike.hpp"
 
 namespace ace::tool {
 namespace {
@@ -29,16 +30,6 @@ using physics::Trajectory;
 
 Eigen::Vector3d ToVector(const std::array<double, 3>& a) {
   return {a[0], a[1], a[2]};
-}
-
-// A racket frame whose z axis is `normal`.
-Eigen::Matrix3d FaceFrame(const Eigen::Vector3d& normal) {
-  const Eigen::Vector3d x = Eigen::Vector3d::UnitZ().cross(normal).normalized();
-  Eigen::Matrix3d r;
-  r.col(0) = x;
-  r.col(1) = normal.cross(x);
-  r.col(2) = normal;
-  return r;
 }
 
 struct Stroke {
@@ -54,50 +45,22 @@ class Rally {
   explicit Rally(const app::AceConfig& config)
       : config_(config),
         predictor_(config.physics),
-        racket_model_(config.physics.ball, config.physics.racket) {}
-
-  // Depth error of the landing on the far half for a racket speed: negative when short (net,
-  // own half), positive when long (no landing on the far half).
-  double LandingError(const BallState& ball, TableHalf striker, const Eigen::Vector3d& normal,
-                      double speed, BallState* out) {
-    physics::RacketPose racket{FaceFrame(normal), speed * normal};
-    const physics::ContactOutcome hit = racket_model_.Apply(ball.v, ball.w, racket);
-    BallState after{ball.p, hit.v, hit.w};
-    if (out != nullptr) *out = after;
-    if (predictor_.CheckStart(after)) return 1.0;
-    predictor_.Predict(after, 0.0, 3.0, 0.01, scratch_);
-    const TableHalf far = striker == TableHalf::kRobot ? TableHalf::kOpponent : TableHalf::kRobot;
-    if (const auto landing = predictor_.Landing(scratch_, far)) {
-      return std::abs(landing->p.x()) - config_.demo.target_depth;
-    }
-    const bool short_ball = scratch_.end == physics::TrajectoryEnd::kNet ||
-                            predictor_.Landing(scratch_, striker).has_value();
-    return short_ball ? -1.0 : 1.0;
-  }
+        racket_model_(config.physics.ball, config.physics.racket),
+        solver_(predictor_, racket_model_) {}
 
   std::optional<Stroke> Strike(const physics::TrajectorySample& at, TableHalf striker, int index) {
     const double side = striker == TableHalf::kRobot ? 1.0 : -1.0;  // direction of the return
-    const Eigen::Vector2d target(side * config_.demo.target_depth,
-                                 (index % 2 == 0 ? 1.0 : -1.0) * config_.demo.target_y);
-    const Eigen::Vector2d aim = (target - at.state.p.head<2>()).normalized();
-    const double tilt = config_.demo.face_tilt_deg * std::numbers::pi / 180.0;
-    const Eigen::Vector3d normal(std::cos(tilt) * aim.x(), std::cos(tilt) * aim.y(),
-                                 std::sin(tilt));
-    double lo = 0.2;
-    double hi = 30.0;
-    if (LandingError(at.state, striker, normal, lo, nullptr) > 0.0 ||
-        LandingError(at.state, striker, normal, hi, nullptr) < 0.0) {
-      return std::nullopt;  // no racket speed puts this ball on the table
-    }
-    for (int i = 0; i < 50 && hi - lo > 1e-6; ++i) {
-      const double mid = 0.5 * (lo + hi);
-      (LandingError(at.state, striker, normal, mid, nullptr) < 0.0 ? lo : hi) = mid;
-    }
+    sim::StrikeTarget target;
+    target.landing = {side * config_.demo.target_depth,
+                      (index % 2 == 0 ? 1.0 : -1.0) * config_.demo.target_y};
+    target.face_tilt = config_.demo.face_tilt_deg * std::numbers::pi / 180.0;
+    const auto found = solver_.Solve(at.state, striker, target);
+    if (!found) return std::nullopt;  // no racket speed puts this ball on the table
     Stroke stroke;
     stroke.t = at.t;
     stroke.striker = striker;
-    stroke.racket_speed = 0.5 * (lo + hi);
-    LandingError(at.state, striker, normal, stroke.racket_speed, &stroke.after);
+    stroke.racket_speed = found->racket_speed;
+    stroke.after = found->after;
     return stroke;
   }
 
@@ -107,7 +70,7 @@ class Rally {
   const app::AceConfig& config_;
   BallPredictor predictor_;
   physics::RacketContactModel racket_model_;
-  Trajectory scratch_;
+  sim::StrikeSolver solver_;
 };
 
 const char* Name(TableHalf half) {

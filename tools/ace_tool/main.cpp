@@ -67,12 +67,12 @@ int main(int argc, char** argv) {
   config->add_subcommand("check", "load and validate, print nothing on success");
 
   CLI::App* bench =
-      cli.add_subcommand("bench", "Google Benchmark suites: physics, mcap, robot, all");
+      cli.add_subcommand("bench", "Google Benchmark suites: physics, mcap, robot, sim, all");
   std::string suite;
   std::vector<std::string> bench_args;
-  bench->add_option("suite", suite, "physics | mcap | robot | all")
+  bench->add_option("suite", suite, "physics | mcap | robot | sim | all")
       ->required()
-      ->check(CLI::IsMember({"physics", "mcap", "robot", "all"}));
+      ->check(CLI::IsMember({"physics", "mcap", "robot", "sim", "all"}));
   bench->add_option("benchmark_args", bench_args, "passed to Google Benchmark (after --)");
   bench->allow_extras();
 
@@ -84,6 +84,20 @@ int main(int argc, char** argv) {
   shots->add_option("--n", shot_count, "number of initial states")->check(CLI::Range(1, 10000000));
   CLI::Option* seed_option = shots->add_option("--seed", shot_seed, "seed (default: sim.seed)");
 
+  CLI::App* run = sim->add_subcommand("run", "play episodes, record truth and measurements");
+  std::size_t run_shots = 10;
+  std::uint64_t run_seed = 0;
+  std::string run_out;
+  std::string run_robot = "hold";
+  run->add_option("--shots", run_shots, "number of episodes")->check(CLI::Range(1, 10000000));
+  CLI::Option* run_seed_option = run->add_option("--seed", run_seed, "seed (default: sim.seed)");
+  run->add_option("--out", run_out, "MCAP log to write")->required();
+  run->add_option("--robot", run_robot, "hold: stay in the ready pose; scripted: swing")
+      ->check(CLI::IsMember({"hold", "scripted"}));
+  CLI::App* stats = sim->add_subcommand("stats", "outcomes and sensor statistics of a sim log");
+  std::string stats_file;
+  stats->add_option("file", stats_file, "MCAP log written by sim run")->required();
+
   CLI::App* demo = cli.add_subcommand("demo", "predicted rally written to an MCAP log");
   std::string demo_output;
   demo->add_option("--output", demo_output, "log file (default: demo.output)")
@@ -93,6 +107,9 @@ int main(int argc, char** argv) {
 
   try {
     // Every subcommand validates --config and --set, whether or not it reads the values.
+    // `sim run --seed` is a configuration override, so the log records the seed it used.
+    if (*run && *run_seed_option)
+      global.overrides.push_back("sim.seed=" + std::to_string(run_seed));
     const core::ConfigDocument document = app::LoadConfigDocument(global.File(), global.overrides);
     const app::AceConfig resolved = app::ParseAceConfig(document);
     if (*physics) {
@@ -118,6 +135,8 @@ int main(int argc, char** argv) {
           resolved, shot_count,
           *seed_option ? std::optional<std::uint64_t>(shot_seed) : std::nullopt, std::cout);
     }
+    if (*run) return tool::RunSimRun(resolved, run_shots, run_robot, run_out, std::cout);
+    if (*stats) return tool::RunSimStats(stats_file, std::cout);
     if (*demo) {
       return tool::RunDemo(
           resolved,

@@ -2,7 +2,12 @@
 #include "message_json.hpp"
 
 #include <BallContact.h>
+#include <BallPositionMeasurement.h>
 #include <BallState.h>
+#include <SpinMeasurement.h>
+#include <TruthBall.h>
+#include <TruthEvent.h>
+#include <TruthRobot.h>
 #include "ace/msgs/cdr.hpp"
 
 namespace ace::tool {
@@ -36,6 +41,72 @@ nlohmann::json ToJson(const msgs::BallContact& m) {
           {"w", m.w()}};
 }
 
+nlohmann::json ToJson(const msgs::TruthBall& m) {
+  return {{"stamp_ns", m.stamp_ns()},
+          {"episode", m.episode()},
+          {"in_flight", m.in_flight()},
+          {"p", m.p()},
+          {"v", m.v()},
+          {"w", m.w()}};
+}
+
+nlohmann::json ToJson(const msgs::TruthRobot& m) {
+  return {{"stamp_ns", m.stamp_ns()}, {"episode", m.episode()},  {"q", m.q()}, {"qd", m.qd()},
+          {"racket_p", m.racket_p()}, {"racket_q", m.racket_q()}};
+}
+
+const char* EventKindName(msgs::TruthEventKind kind) {
+  switch (kind) {
+    case msgs::EVENT_EPISODE_START:
+      return "episode_start";
+    case msgs::EVENT_CONTACT:
+      return "contact";
+    case msgs::EVENT_EPISODE_END:
+      return "episode_end";
+  }
+  return "unknown";
+}
+
+// Every field, whichever kind the event is (the others are zero or empty), so that one event
+// type reads as one JSON shape.
+nlohmann::json ToJson(const msgs::TruthEvent& m) {
+  return {{"stamp_ns", m.stamp_ns()},
+          {"episode", m.episode()},
+          {"kind", EventKindName(m.kind())},
+          {"shot_kind", m.shot_kind()},
+          {"human", m.human()},
+          {"y_desired", m.y_desired()},
+          {"w_p", m.w_p()},
+          {"w_s", m.w_s()},
+          {"surface", m.surface()},
+          {"p", m.p()},
+          {"v_in", m.v_in()},
+          {"w_in", m.w_in()},
+          {"v", m.v()},
+          {"w", m.w()},
+          {"outcome", m.outcome()},
+          {"end_reason", m.end_reason()},
+          {"reward", m.reward()},
+          {"landed", m.landed()},
+          {"landing_p", m.landing_p()},
+          {"landing_spin_y", m.landing_spin_y()},
+          {"closest_approach", m.closest_approach()}};
+}
+
+nlohmann::json ToJson(const msgs::BallPositionMeasurement& m) {
+  return {{"capture_ns", m.capture_ns()},
+          {"arrival_ns", m.arrival_ns()},
+          {"episode", m.episode()},
+          {"p", m.p()}};
+}
+
+nlohmann::json ToJson(const msgs::SpinMeasurement& m) {
+  return {{"capture_ns", m.capture_ns()},
+          {"arrival_ns", m.arrival_ns()},
+          {"episode", m.episode()},
+          {"w", m.w()}};
+}
+
 template <class Message>
 nlohmann::json Decode(std::span<const std::byte> data) {
   Message message;
@@ -51,6 +122,12 @@ std::optional<nlohmann::json> DecodeMessageJson(std::string_view schema_name,
                                                 std::span<const std::byte> data) {
   if (schema_name == "ace::msgs::BallState") return Decode<msgs::BallState>(data);
   if (schema_name == "ace::msgs::BallContact") return Decode<msgs::BallContact>(data);
+  if (schema_name == "ace::msgs::TruthBall") return Decode<msgs::TruthBall>(data);
+  if (schema_name == "ace::msgs::TruthRobot") return Decode<msgs::TruthRobot>(data);
+  if (schema_name == "ace::msgs::TruthEvent") return Decode<msgs::TruthEvent>(data);
+  if (schema_name == "ace::msgs::BallPositionMeasurement")
+    return Decode<msgs::BallPositionMeasurement>(data);
+  if (schema_name == "ace::msgs::SpinMeasurement") return Decode<msgs::SpinMeasurement>(data);
   return std::nullopt;
 }
 

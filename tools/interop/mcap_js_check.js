@@ -12,6 +12,7 @@ const fzstd = require("fzstd");
 
 const [file, refFile] = process.argv.slice(2);
 const SURFACES = ["table", "net", "floor", "racket"];  // ace::msgs::ContactSurface order
+const KINDS = ["episode_start", "contact", "episode_end"];  // ace::msgs::TruthEventKind order
 
 function fileReadable(path) {
   const fd = fs.openSync(path, "r");
@@ -39,7 +40,9 @@ function compare(a, b, path, diffs) {
   } else if (a !== null && typeof a === "object") {
     for (const k of new Set([...Object.keys(a), ...Object.keys(b ?? {})])) {
       if (!(k in a) || b === null || !(k in b)) diffs.push(`${path}.${k}: missing`);
-      else if (k === "surface" && typeof a[k] === "number") {
+      else if (k === "kind" && typeof a[k] === "number") {
+        if (KINDS[a[k]] !== b[k]) diffs.push(`${path}.${k}: ${a[k]} vs ${b[k]}`);
+      } else if (k === "surface" && typeof a[k] === "number") {
         if (SURFACES[a[k]] !== b[k]) diffs.push(`${path}.${k}: ${a[k]} vs ${b[k]}`);
       } else compare(a[k], b[k], `${path}.${k}`, diffs);
     }

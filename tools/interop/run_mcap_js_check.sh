@@ -26,3 +26,12 @@ fi
 "$tool" demo --output demo.mcap > /dev/null
 "$tool" log cat demo.mcap > reference.jsonl
 NODE_PATH="$work/node_modules" node "$here/mcap_js_check.js" demo.mcap reference.jsonl
+# The simulator's log: every truth and sensor type (data paths from the source tree).
+source_dir=$(cd "$here/../.." && pwd)
+"$tool" --set sim.robot.urdf="$source_dir/config/robot/ace.urdf" \
+  --set sim.robot.collision="$source_dir/config/robot/collision.yaml" \
+  --set sim.shots.synthetic_file="$source_dir/config/shots/synthetic.csv" \
+  --set sim.shots.human_file="$source_dir/config/shots/human.csv" \
+  sim run --shots 3 --robot scripted --out sim.mcap > /dev/null
+"$tool" log cat sim.mcap > sim_reference.jsonl
+NODE_PATH="$work/node_modules" node "$here/mcap_js_check.js" sim.mcap sim_reference.jsonl

@@ -14,6 +14,7 @@
 #include "ace/physics/params.hpp"
 #include "ace/robot/joint_dynamics.hpp"
 #include "ace/robot/joint_limits.hpp"
+#include "ace/sim/episode.hpp"
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
 
@@ -37,6 +38,7 @@ struct AceConfig {
   robot::JointLimits joint_limits;
   sim::SensorModelsConfig sim;
   sim::ShotSamplingConfig shots;
+  sim::SimConfig world;  // the simulated robot, episodes, rewards, scripted robot
   io::McapWriterOptions log;
   DemoConfig demo;
   std::string resolved_yaml;  // the merged document, recorded in logs

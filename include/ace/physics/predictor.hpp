@@ -104,6 +104,14 @@ class BallPredictor {
   TrajectoryEnd Advance(BallState& state, double& t, double t_to,
                         std::vector<ContactEvent>* events) const;
 
+  // As Advance, but stops after the first contact: `contact` holds it, `t` is its time and
+  // `state` the state just after it (so that the caller can act on the contact, e.g. perturb
+  // a bounce, before the flight goes on). Without a contact before t_to, `contact` is empty and
+  // the result is Advance's. After a contact the result is kTimeLimit unless the contact ends
+  // the trajectory (kNet, kFloor, kRolling).
+  TrajectoryEnd AdvanceToContact(BallState& state, double& t, double t_to,
+                                 std::optional<ContactEvent>& contact) const;
+
   // The state at time t of a predicted trajectory, nullopt outside its time span.
   std::optional<BallState> StateAt(const Trajectory& trajectory, double t) const;
 
@@ -126,6 +134,9 @@ class BallPredictor {
   double Gap(Surface surface, const BallState& s, double net_side) const;
   bool IsContact(Surface surface, const BallState& s) const;
   bool WithinNetSpan(const BallState& s) const;
+  TrajectoryEnd AdvanceImpl(BallState& state, double& t, double t_to,
+                            std::vector<ContactEvent>* events,
+                            std::optional<ContactEvent>* first_contact) const;
   // Earliest tau in (0, h] at which the gap to `surface` closes, by bisection.
   double LocateContact(Surface surface, const BallState& s, double h, double net_side) const;
 

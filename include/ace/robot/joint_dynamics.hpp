@@ -90,6 +90,10 @@ class RobotJointDynamics {
   // wrong size is a wiring error of the caller, not a fault of the running loop.
   void Step(std::span<const JointCommand> commands, std::span<JointState> out);
 
+  // Resets every joint as JointDynamics::Reset; `states` must have size() elements
+  // (std::invalid_argument otherwise, before any joint changes).
+  void Reset(std::span<const JointState> states);
+
   std::size_t size() const { return joints_.size(); }
   const JointDynamics& joint(std::size_t i) const { return joints_[i]; }
 

@@ -40,6 +40,7 @@ struct SpinMeasurement {
 // Value-initialised parameters describe an ideal sensor (no latency, noise or dropout); the
 // configured values come from ParseSensorModelsConfig.
 struct BallPositionSensorParams {
+  double period = 0.005;     // sampling period, on the simulator's command-period grid [s]
   double latency_min = 0.0;  // latency ~ U[latency_min, latency_max] [s]
   double latency_max = 0.0;  // [s]
   double noise_std = 0.0;    // zero-mean Gaussian, per axis [m]
@@ -47,6 +48,7 @@ struct BallPositionSensorParams {
 };
 
 struct SpinSensorParams {
+  double period = 0.005;               // sampling period, on the command-period grid [s]
   double latency_min = 0.0;            // latency ~ U[latency_min, latency_max] [s]
   double latency_max = 0.0;            // [s]
   double dropout = 0.0;                // probability per sample [-]

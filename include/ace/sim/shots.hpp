@@ -185,6 +185,10 @@ struct ShotSamplingConfig {
 // Reads the `sim.shots` section; throws core::ConfigError naming the offending key.
 ShotSamplingConfig ParseShotSamplingConfig(const core::ConfigNode& shots);
 
+// The stream initial states are drawn from, forked from core::Rng(sim.seed) like the sensor
+// models' streams: `ace-tool sim shots` and `sim run` with one seed open with the same shots.
+inline constexpr std::uint64_t kShotSamplingStream = 4;
+
 struct InitialState {
   Shot shot;
   SkillState skill;

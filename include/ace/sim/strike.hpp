@@ -1,0 +1,64 @@
+// A stroke found by search on the ball models: for a ball at the hitting point, the racket face
+// turned towards an aimed point on the far half and tilted up by the preferred angle (or the
+// nearest tilt, in 10 degree steps, that works), and the racket speed along the face normal
+// that lands the ball at the aimed depth (bisection on the predicted landing). The demo's players
+// and the simulator's scripted robot strike this way; it is a model-based baseline, not the policy.
+#pragma once
+
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "ace/physics/predictor.hpp"
+#include "ace/physics/racket_model.hpp"
+
+namespace ace::sim {
+
+struct StrikeTarget {
+  Eigen::Vector2d landing = Eigen::Vector2d::Zero();  // aimed landing point (x, y) [m]
+  double face_tilt = 0.0;                             // face normal above the horizontal [rad]
+};
+
+struct Stroke {
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitX();  // racket face normal, unit
+  double racket_speed = 0.0;                          // along the normal [m/s]
+  physics::BallState after;                           // the ball just after the stroke
+};
+
+// A racket frame whose z axis is `normal` and whose x axis is the world's z projected on the
+// face (the handle points up); `normal` must not be vertical.
+Eigen::Matrix3d FaceFrameHandleUp(const Eigen::Vector3d& normal);
+
+class StrikeSolver {
+ public:
+  StrikeSolver(const physics::BallPredictor& predictor, physics::RacketContactModel& racket_model);
+
+  // Racket speeds searched [m/s], and the face tilts tried: the target's, then up to
+  // kTiltSteps steps of kTiltStep to either side, nearest first.
+  static constexpr double kMinSpeed = 0.0;
+  static constexpr double kMaxSpeed = 30.0;
+  static constexpr double kTiltStep = 0.1745329251994330;  // 10 degrees
+  static constexpr int kTiltSteps = 5;
+  static constexpr double kSpeedTolerance = 1e-4;  // [m/s]
+  static constexpr double kHorizon = 2.0;          // predicted flight after the stroke [s]
+
+  // The stroke by `striker` (the half the ball is on) that lands `ball` at the target's depth
+  // |x| on the other half, or nullopt when no racket speed at any of the tilts does.
+  std::optional<Stroke> Solve(const physics::BallState& ball, physics::TableHalf striker,
+                              const StrikeTarget& target);
+
+ private:
+  std::optional<Stroke> SolveAtTilt(const physics::BallState& ball, physics::TableHalf striker,
+                                    const StrikeTarget& target, double tilt);
+  // Landing depth error for a racket speed: negative when short (net, own half), positive when
+  // long (no landing on the far half).
+  double LandingError(const physics::BallState& ball, physics::TableHalf striker,
+                      const Eigen::Vector3d& normal, double speed, double depth,
+                      physics::BallState* after);
+
+  const physics::BallPredictor& predictor_;
+  physics::RacketContactModel& racket_model_;
+  physics::Trajectory scratch_;
+};
+
+}  // namespace ace::sim

@@ -1,0 +1,430 @@
+// Episodes, their rules and rewards, the scripted robot, and the simulator that runs them with
+// the sensor models.
+#include "ace/sim/episode.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+#include <Eigen/QR>
+
+namespace ace::sim {
+namespace {
+
+using core::NumberRange;
+using physics::BallState;
+using physics::ContactEvent;
+using physics::ContactSurface;
+
+// Periods of the command grid in `period`; throws naming `key` unless it is a whole number.
+std::int64_t PeriodsOf(double period, double command_period, const std::string& key) {
+  const double ratio = period / command_period;
+  const double whole = std::round(ratio);
+  if (whole >= 1.0 && std::abs(ratio - whole) <= 1e-9 * whole)
+    return static_cast<std::int64_t>(whole);
+  throw core::ConfigError(key + ": expected a whole multiple of robot.joint_dynamics." +
+                          "command_period (" + std::to_string(command_period) + " s), got " +
+                          std::to_string(period) + " s");
+}
+
+std::vector<double> ReadyPose(const World& world) {
+  return world.robot_config().ready;
+}
+
+}  // namespace
+
+const char* ToString(Outcome outcome) {
+  switch (outcome) {
+    case Outcome::kMiss:
+      return "miss";
+    case Outcome::kHitNotReturned:
+      return "hit_not_returned";
+    case Outcome::kHitReturned:
+      return "hit_returned";
+  }
+  return "?";
+}
+
+const char* ToString(EpisodeEnd end) {
+  switch (end) {
+    case EpisodeEnd::kOutOfPlay:
+      return "out_of_play";
+    case EpisodeEnd::kIllegal:
+      return "illegal";
+    case EpisodeEnd::kPassed:
+      return "passed";
+    case EpisodeEnd::kCollision:
+      return "collision";
+    case EpisodeEnd::kTimeLimit:
+      return "time_limit";
+    case EpisodeEnd::kHit:
+      return "hit";
+  }
+  return "?";
+}
+
+SimConfig ParseSimConfig(const core::ConfigNode& sim, const SensorModelsConfig& sensors) {
+  SimConfig c;
+  c.robot = ParseWorldRobotConfig(sim.Child("robot"));
+
+  const core::ConfigNode episode = sim.Child("episode");
+  c.episode.max_duration = episode.Number("max_duration", NumberRange::Positive(600.0), "s");
+  c.episode.pass_margin = episode.Number("pass_margin", NumberRange::Closed(-1.0, 3.0), "m");
+  const double latency = std::max(sensors.ball_position.latency_max, sensors.spin.latency_max);
+  c.episode.gap = episode.Number("gap", NumberRange::Closed(latency, 60.0),
+                                 "s (at least every sensor's latency_max)");
+  episode.ExpectNoOtherKeys();
+
+  const core::ConfigNode reward = sim.Child("reward");
+  const NumberRange any = NumberRange::Closed(-1e6, 1e6);
+  RewardParams& r = c.reward;
+  r.miss = reward.Number("miss", any);
+  r.miss_distance_weight =
+      reward.Number("miss_distance_weight", NumberRange::NonNegative(1e6), "1/m");
+  r.miss_distance_cap = reward.Number("miss_distance_cap", NumberRange::NonNegative(100.0), "m");
+  r.collision = reward.Number("collision", any);
+  r.hit_not_returned = reward.Number("hit_not_returned", any);
+  r.returned = reward.Number("returned", any);
+  r.placement_scale = reward.Number("placement_scale", NumberRange::Positive(100.0), "m");
+  r.spin_scale = reward.Number("spin_scale", NumberRange::Positive(1e4), "rad/s");
+  reward.ExpectNoOtherKeys();
+
+  const core::ConfigNode scripted = sim.Child("scripted");
+  ScriptedConfig& s = c.scripted;
+  s.strike_x = scripted.Number("strike_x", NumberRange::Closed(-3.0, 0.0), "m");
+  s.swing_time = scripted.Number("swing_time", NumberRange::Positive(5.0), "s");
+  s.follow_time = scripted.Number("follow_time", NumberRange::Positive(5.0), "s");
+  s.target_depth = scripted.Number("target_depth", NumberRange::Closed(0.0, 1.37), "m");
+  s.face_tilt = scripted.Number("face_tilt_deg", NumberRange::Closed(-80.0, 80.0), "deg") *
+                std::numbers::pi / 180.0;
+  scripted.ExpectNoOtherKeys();
+  return c;
+}
+
+double BallFrameSpinY(const Eigen::Vector3d& v, const Eigen::Vector3d& w) {
+  const Eigen::Vector2d horizontal = v.head<2>();
+  const double speed = horizontal.norm();
+  if (!(speed > 0.0)) return 0.0;
+  // y = z x u for the unit horizontal direction u = (ux, uy, 0): (-uy, ux, 0).
+  return (-horizontal.y() * w.x() + horizontal.x() * w.y()) / speed;
+}
+
+double Reward(const EpisodeResult& result, const RewardParams& params) {
+  if (result.end == EpisodeEnd::kCollision) return params.collision;
+  switch (result.outcome) {
+    case Outcome::kMiss:
+      return params.miss - params.miss_distance_weight *
+                               std::min(result.closest_approach, params.miss_distance_cap);
+    case Outcome::kHitNotReturned:
+      return params.hit_not_returned;
+    case Outcome::kHitReturned: {
+      const SkillState& skill = result.initial.skill;
+      const double dy = std::abs(result.landing->p.y() - skill.y_desired);
+      const double placement = 1.0 - dy / params.placement_scale;
+      const double spin = std::clamp(result.landing_spin_y / params.spin_scale, -1.0, 1.0);
+      return params.returned + skill.w_p * placement + skill.w_s * spin;
+    }
+  }
+  return 0.0;
+}
+
+// ---- Controllers ---------------------------------------------------------------------------
+
+HoldController::HoldController(const World& world) : ready_(ReadyPose(world)) {}
+
+void HoldController::BeginEpisode(const World&, const InitialState&) {}
+
+void HoldController::Command(double, std::span<robot::JointCommand> out) {
+  for (std::size_t j = 0; j < out.size(); ++j)
+    out[j] = {ready_[j], 0.0};
+}
+
+ScriptedStriker::ScriptedStriker(World& world, const ScriptedConfig& config)
+    : world_(world),
+      config_(config),
+      solver_(world.predictor(), world.racket_model()),
+      ready_(ReadyPose(world)) {}
+
+ScriptedStriker::Quintic ScriptedStriker::MakeQuintic(double t0, double duration, double q0,
+                                                      double v0, double q1, double v1) {
+  // Rest-to-state with zero accelerations at both ends.
+  const double T = duration;
+  const double d = q1 - q0 - v0 * T;
+  const double e = v1 - v0;
+  Quintic p;
+  p.t0 = t0;
+  p.duration = T;
+  p.c[0] = q0;
+  p.c[1] = v0;
+  p.c[2] = 0.0;
+  p.c[3] = (10.0 * d - 4.0 * e * T) / (T * T * T);
+  p.c[4] = (-15.0 * d + 7.0 * e * T) / (T * T * T * T);
+  p.c[5] = (6.0 * d - 3.0 * e * T) / (T * T * T * T * T);
+  return p;
+}
+
+void ScriptedStriker::Reference(std::size_t j, double t, double& q, double& qd, double& qdd) const {
+  const Quintic* p = nullptr;
+  if (t <= swing_[j].t0) {
+    q = swing_[j].c[0];
+    qd = qdd = 0.0;
+    return;
+  }
+  if (t < follow_[j].t0) {
+    p = &swing_[j];
+  } else if (t < follow_[j].t0 + follow_[j].duration) {
+    p = &follow_[j];
+  } else {
+    const Quintic& f = follow_[j];
+    const double T = f.duration;
+    q = f.c[0] + T * (f.c[1] + T * (f.c[2] + T * (f.c[3] + T * (f.c[4] + T * f.c[5]))));
+    qd = qdd = 0.0;
+    return;
+  }
+  const double s = t - p->t0;
+  const double* c = p->c;
+  q = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))));
+  qd = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * 5.0 * c[5])));
+  qdd = 2.0 * c[2] + s * (6.0 * c[3] + s * (12.0 * c[4] + s * 20.0 * c[5]));
+}
+
+void ScriptedStriker::BeginEpisode(const World& world, const InitialState& initial) {
+  planned_ = false;
+  status_ = "the ball does not cross strike_x after bouncing on the robot's half";
+  const physics::BallPredictor& predictor = world.predictor();
+  const double t0 = world.time();
+  predictor.Predict(world.ball(), t0, t0 + 3.0, 0.002, prediction_);
+  const auto bounce = predictor.Landing(prediction_, physics::TableHalf::kRobot);
+  const auto crossing = predictor.FirstCrossingX(prediction_, config_.strike_x);
+  if (!bounce || !crossing || crossing->t <= bounce->t) return;
+
+  StrikeTarget target;
+  target.landing = {config_.target_depth, initial.skill.y_desired};
+  target.face_tilt = config_.face_tilt;
+  const auto stroke = solver_.Solve(crossing->state, physics::TableHalf::kRobot, target);
+  status_ = "no racket speed lands the ball at the target depth";
+  if (!stroke) return;
+
+  const RacketGeometry& racket = world.robot_config().racket;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = FaceFrameHandleUp(stroke->normal);
+  pose.translation() = crossing->state.p -
+                       (predictor.params().ball.radius + 0.5 * racket.thickness) * stroke->normal;
+  const robot::RobotKinematics& kinematics = world.kinematics();
+  const auto n = static_cast<Eigen::Index>(ready_.size());
+  const robot::JointVector seed = Eigen::Map<const robot::JointVector>(ready_.data(), n);
+  const robot::IkResult ik = kinematics.InverseKinematics(pose, seed, world.limits());
+  status_ = "the hitting pose is out of reach";
+  if (!ik.converged) return;
+  status_ = "the hitting pose collides";
+  if (world.Collides(ik.q)) return;
+  Eigen::Matrix<double, 6, 1> twist;
+  twist << stroke->racket_speed * stroke->normal, Eigen::Vector3d::Zero();
+  const robot::JointVector qd_hit =
+      kinematics.Jacobian(ik.q).completeOrthogonalDecomposition().solve(twist);
+
+  t_hit_ = crossing->t;
+  const double t_swing = std::max(t0, t_hit_ - config_.swing_time);
+  swing_.resize(ready_.size());
+  follow_.resize(ready_.size());
+  for (std::size_t j = 0; j < ready_.size(); ++j) {
+    const auto i = static_cast<Eigen::Index>(j);
+    const double rest = ik.q(i) + 0.5 * qd_hit(i) * config_.follow_time;
+    swing_[j] = MakeQuintic(t_swing, t_hit_ - t_swing, ready_[j], 0.0, ik.q(i), qd_hit(i));
+    follow_[j] = MakeQuintic(t_hit_, config_.follow_time, ik.q(i), qd_hit(i), rest, 0.0);
+  }
+  planned_ = true;
+  status_ = "planned";
+}
+
+void ScriptedStriker::Command(double t, std::span<robot::JointCommand> out) {
+  if (!planned_) {
+    for (std::size_t j = 0; j < out.size(); ++j)
+      out[j] = {ready_[j], 0.0};
+    return;
+  }
+  const robot::JointDynamicsConfig& dynamics = world_.dynamics();
+  const double period = dynamics.command_period;
+  for (std::size_t j = 0; j < out.size(); ++j) {
+    const robot::JointDynamicsParams& joint = dynamics.joints[j];
+    // The command takes effect `delay` later and holds for a period: aim at the middle of it,
+    // and add the lag of the second-order model (qdd = w^2 (q_cmd - q) + 2 z w (qd_cmd - qd)).
+    double q = 0.0;
+    double qd = 0.0;
+    double qdd = 0.0;
+    Reference(j, t + joint.delay + 0.5 * period, q, qd, qdd);
+    const double omega = joint.natural_frequency;
+    out[j] = {q + qdd / (omega * omega), qd};
+  }
+}
+
+// ---- Simulator -----------------------------------------------------------------------------
+
+Simulator::Simulator(const physics::PhysicsParams& physics,
+                     const robot::JointDynamicsConfig& dynamics, const robot::JointLimits& limits,
+                     const SensorModelsConfig& sensors, const SimConfig& sim)
+    : sensors_config_(sensors),
+      config_(sim),
+      world_(physics, dynamics, limits, sim.robot, sensors.table_perturbation,
+             core::Rng(sensors.seed).Fork(kTablePerturbationStream)),
+      position_sensor_(sensors.ball_position, core::Rng(sensors.seed).Fork(kBallPositionStream)),
+      spin_sensor_(sensors.spin, core::Rng(sensors.seed).Fork(kSpinStream)) {
+  position_every_ = PeriodsOf(sensors.ball_position.period, dynamics.command_period,
+                              "sim.sensors.ball_position.period");
+  spin_every_ = PeriodsOf(sensors.spin.period, dynamics.command_period, "sim.sensors.spin.period");
+  gap_steps_ = PeriodsOf(sim.episode.gap, dynamics.command_period, "sim.episode.gap");
+  commands_.resize(dynamics.joints.size());
+  q_command_ = robot::JointVector::Zero(static_cast<Eigen::Index>(dynamics.joints.size()));
+  pending_.reserve(64);
+}
+
+void Simulator::Measure(std::uint32_t, double t) {
+  const auto insert = [this](const Pending& m) {
+    auto at =
+        std::upper_bound(pending_.begin(), pending_.end(), m.arrival(),
+                         [](double arrival, const Pending& p) { return arrival < p.arrival(); });
+    pending_.insert(at, m);
+  };
+  const BallState& ball = world_.ball();
+  if (step_ % position_every_ == 0) {
+    if (const auto m = position_sensor_.Measure(t, ball.p)) {
+      Pending p;
+      p.position = *m;
+      insert(p);
+    }
+  }
+  if (step_ % spin_every_ == 0) {
+    if (const auto m = spin_sensor_.Measure(t, ball.w)) {
+      Pending p;
+      p.spin = true;
+      p.spin_measurement = *m;
+      insert(p);
+    }
+  }
+}
+
+void Simulator::Deliver(std::uint32_t episode, double until, EpisodeObserver* observer) {
+  std::size_t n = 0;
+  while (n < pending_.size() && pending_[n].arrival() <= until) {
+    if (observer != nullptr) {
+      if (pending_[n].spin) {
+        observer->OnSpin(episode, pending_[n].spin_measurement);
+      } else {
+        observer->OnBallPosition(episode, pending_[n].position);
+      }
+    }
+    ++n;
+  }
+  pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(n));
+}
+
+EpisodeResult Simulator::RunEpisode(const InitialState& initial, RobotController& controller,
+                                    EpisodeObserver* observer) {
+  EpisodeResult result;
+  result.index = next_episode_++;
+  result.initial = initial;
+  result.t_start = time();
+  const auto n = static_cast<Eigen::Index>(commands_.size());
+  world_.Reset(result.t_start, initial.shot.State(),
+               Eigen::Map<const robot::JointVector>(config_.robot.ready.data(), n));
+  controller.BeginEpisode(world_, initial);
+  if (observer != nullptr) {
+    observer->OnEpisodeStart(result.index, result.t_start, initial);
+    observer->OnTruth(result.index, result.t_start, world_.ball(), true, world_.robot());
+  }
+  Measure(result.index, result.t_start);
+
+  // The rules of the incoming ball (docs/simulation.md, "Episodes").
+  const bool serve = initial.shot.kind == ShotKind::kServe;
+  bool served = false;   // a serve bounced on the server's half
+  bool bounced = false;  // bounced on the robot's half
+  bool hit = false;
+  std::optional<EpisodeEnd> end;
+  result.closest_approach = std::numeric_limits<double>::infinity();
+  const auto approach = [&] {
+    const double d = (world_.ball().p - world_.robot().racket.translation()).norm();
+    result.closest_approach = std::min(result.closest_approach, d);
+  };
+  approach();
+
+  while (!end) {
+    const double t = world_.time();
+    controller.Command(t, commands_);
+    for (Eigen::Index j = 0; j < n; ++j)
+      q_command_(j) = commands_[static_cast<std::size_t>(j)].q;
+    if (world_.Collides(q_command_)) {
+      end = EpisodeEnd::kCollision;
+      break;
+    }
+    const WorldStep& step = world_.Step(commands_);
+    ++step_;
+    const double now = world_.time();
+    // The observer hears everything in time order: measurements that arrived before each
+    // contact, the contact, the rest that arrived by now, then the truth at now.
+    for (const ContactEvent& contact : step.contacts) {
+      Deliver(result.index, contact.t, observer);
+      spin_sensor_.OnContact(contact);
+      if (observer != nullptr) observer->OnContact(result.index, contact);
+      if (end) continue;
+      if (hit) {
+        result.landing = contact;
+        end = EpisodeEnd::kHit;
+        continue;
+      }
+      switch (contact.surface) {
+        case ContactSurface::kRacket:
+          hit = true;
+          result.hit = contact;
+          world_.set_racket_enabled(false);
+          break;
+        case ContactSurface::kTable:
+          if (contact.p.x() < 0.0) {
+            if ((serve && !served) || bounced) end = EpisodeEnd::kIllegal;
+            bounced = true;
+          } else {
+            if (!serve || served || bounced) end = EpisodeEnd::kIllegal;
+            served = true;
+          }
+          break;
+        case ContactSurface::kNet:
+        case ContactSurface::kFloor:
+          end = EpisodeEnd::kOutOfPlay;
+          break;
+      }
+    }
+    if (!hit) approach();
+    Deliver(result.index, now, observer);
+    if (observer != nullptr)
+      observer->OnTruth(result.index, now, world_.ball(), world_.ball_in_flight(), world_.robot());
+    Measure(result.index, now);
+    if (end) break;
+    if (step.ball_end) {
+      end = hit ? EpisodeEnd::kHit : EpisodeEnd::kOutOfPlay;
+    } else if (!hit && world_.ball().v.x() < 0.0 &&
+               world_.ball().p.x() <
+                   world_.robot().racket.translation().x() - config_.episode.pass_margin) {
+      end = EpisodeEnd::kPassed;
+    } else if (now - result.t_start >= config_.episode.max_duration) {
+      end = hit ? EpisodeEnd::kHit : EpisodeEnd::kTimeLimit;
+    }
+  }
+  result.end = *end;
+  result.t_end = world_.time();
+  if (hit) {
+    const bool returned = result.landing && result.landing->surface == ContactSurface::kTable &&
+                          result.landing->p.x() > 0.0;
+    result.outcome = returned ? Outcome::kHitReturned : Outcome::kHitNotReturned;
+    if (result.landing)
+      result.landing_spin_y = BallFrameSpinY(result.landing->v_in, result.landing->w_in);
+  }
+  result.reward = Reward(result, config_.reward);
+  if (observer != nullptr) observer->OnEpisodeEnd(result);
+  // Measurements still in flight arrive within the gap, before the next episode starts.
+  Deliver(result.index, std::numeric_limits<double>::infinity(), observer);
+  step_ += gap_steps_;
+  return result;
+}
+
+}  // namespace ace::sim

@@ -1,0 +1,50 @@
+// The built-in configuration (config/default.yaml) read with the sim module's own parsers, its
+// data paths made absolute in the source tree (tests do not run from the repository root).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "ace/core/config.hpp"
+#include "ace/physics/params.hpp"
+#include "ace/robot/joint_dynamics.hpp"
+#include "ace/robot/joint_limits.hpp"
+#include "ace/sim/episode.hpp"
+#include "ace/sim/sensor_models.hpp"
+#include "ace/sim/shots.hpp"
+
+namespace ace::test {
+
+struct SimTestConfig {
+  physics::PhysicsParams physics;
+  robot::JointDynamicsConfig dynamics;
+  robot::JointLimits limits;
+  sim::SensorModelsConfig sensors;
+  sim::ShotSamplingConfig shots;
+  sim::SimConfig sim;
+};
+
+// `overrides` are "key.path=value" assignments applied after the paths.
+inline SimTestConfig LoadSimTestConfig(const std::vector<std::string>& overrides = {}) {
+  const std::filesystem::path source(ACE_SOURCE_DIR);
+  core::ConfigDocument doc = core::ConfigDocument::FromFile(source / "config/default.yaml");
+  doc.Set("sim.robot.urdf=" + (source / "config/robot/ace.urdf").string());
+  doc.Set("sim.robot.collision=" + (source / "config/robot/collision.yaml").string());
+  doc.Set("sim.shots.synthetic_file=" + (source / "config/shots/synthetic.csv").string());
+  doc.Set("sim.shots.human_file=" + (source / "config/shots/human.csv").string());
+  for (const std::string& assignment : overrides)
+    doc.Set(assignment);
+  const core::ConfigNode root = doc.Root();
+  SimTestConfig c;
+  c.physics = physics::ParsePhysicsParams(root.Child("physics"));
+  c.dynamics = robot::ParseJointDynamicsConfig(root.Child("robot").Child("joint_dynamics"));
+  c.limits = robot::ParseJointLimits(root.Child("robot").Child("limits"));
+  const core::ConfigNode sim = root.Child("sim");
+  c.sensors = sim::ParseSensorModelsConfig(sim);
+  c.shots = sim::ParseShotSamplingConfig(sim.Child("shots"));
+  c.sim = sim::ParseSimConfig(sim, c.sensors);
+  return c;
+}
+
+}  // namespace ace::test

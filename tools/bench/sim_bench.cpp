@@ -1,0 +1,71 @@
+// Benchmark of whole simulated episodes: ball flight with its contacts, the robot's joint
+// dynamics and kinematics at 1 kHz, the racket contact search, the collision check of every
+// commanded pose and the sensor models, on one core. The figure is simulated seconds per wall
+// second (issue 3 asks for >= 100x real time). Episodes are drawn from the shot datasets with a
+// fixed seed and cycled, so every run plays the same episodes.
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "ace/core/random.hpp"
+#include "ace/sim/episode.hpp"
+#include "bench_config.hpp"
+
+namespace {
+
+// The data files the configuration names, found in the source tree when they are not where the
+// working directory says.
+std::string InSourceTree(const std::string& path) {
+  if (std::filesystem::path(path).is_absolute() || std::filesystem::exists(path)) return path;
+  return (std::filesystem::path(ACE_SOURCE_DIR) / path).string();
+}
+
+void RunEpisodes(benchmark::State& state, bool scripted) {
+  ace::app::AceConfig config = ace::bench::BenchmarkConfig();
+  config.world.robot.urdf = InSourceTree(config.world.robot.urdf);
+  config.world.robot.collision = InSourceTree(config.world.robot.collision);
+  config.shots.synthetic_file = InSourceTree(config.shots.synthetic_file);
+  config.shots.human_file = InSourceTree(config.shots.human_file);
+  ace::sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits,
+                                config.sim, config.world);
+  const ace::sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());
+  ace::core::Rng rng = ace::core::Rng(config.sim.seed).Fork(ace::sim::kShotSamplingStream);
+  std::vector<ace::sim::InitialState> episodes;
+  for (int i = 0; i < 64; ++i)
+    episodes.push_back(sampler.Sample(rng));
+  std::unique_ptr<ace::sim::RobotController> controller;
+  if (scripted) {
+    controller =
+        std::make_unique<ace::sim::ScriptedStriker>(simulator.world(), config.world.scripted);
+  } else {
+    controller = std::make_unique<ace::sim::HoldController>(simulator.world());
+  }
+  double simulated = 0.0;
+  std::size_t hits = 0;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const ace::sim::EpisodeResult result = simulator.RunEpisode(episodes[k], *controller);
+    simulated += result.t_end - result.t_start;
+    hits += result.hit.has_value();
+    k = (k + 1) % episodes.size();
+  }
+  state.counters["sim_s_per_s"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  state.counters["hit_fraction"] =
+      static_cast<double>(hits) / static_cast<double>(state.iterations());
+  state.counters["sim_ms_per_episode"] = 1e3 * simulated / static_cast<double>(state.iterations());
+}
+
+void BM_SimEpisodeScripted(benchmark::State& state) {
+  RunEpisodes(state, true);
+}
+BENCHMARK(BM_SimEpisodeScripted)->Unit(benchmark::kMillisecond);
+
+void BM_SimEpisodeHold(benchmark::State& state) {
+  RunEpisodes(state, false);
+}
+BENCHMARK(BM_SimEpisodeHold)->Unit(benchmark::kMillisecond);
+
+}  // namespace
