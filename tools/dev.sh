@@ -3,6 +3,7 @@
 #
 #   tools/dev.sh test    install missing packages, build (Release and ASan+UBSan), run ctest
 #   tools/dev.sh demo    install missing packages, build Release, run the embedded-default demo
+#                        (a predicted rally, then 20 simulated episodes with the robot)
 #   tools/dev.sh build   install missing packages, build Release only
 #
 # Environment: ACE_JOBS (parallel build jobs, default 2), CI=true turns warnings into errors.
@@ -73,7 +74,10 @@ case "$cmd" in
     build "$release_dir" -DCMAKE_BUILD_TYPE=Release
     shift
     cd "$root"
-    exec "$release_dir/bin/ace-tool" demo --output build/ace-demo.mcap "$@"
+    "$release_dir/bin/ace-tool" demo --output build/ace-demo.mcap "$@"
+    # Then the simulated court with the robot: 20 episodes of the scripted striker, recorded.
+    echo
+    exec "$release_dir/bin/ace-tool" sim run --shots 20 --robot scripted --out build/ace-sim.mcap
     ;;
   *)
     echo "usage: tools/dev.sh {test|demo|build}" >&2
