@@ -104,9 +104,11 @@ SimLogStats ComputeSimLogStats(const std::filesystem::path& path) {
   const auto grid_index = [&](std::int64_t stamp) {
     return std::llround(static_cast<double>(stamp) / command_period_ns);
   };
-  const std::int64_t position_every =
-      std::llround(sensors.ball_position.period * 1e9 / command_period_ns);
-  const std::int64_t spin_every = std::llround(sensors.spin.period * 1e9 / command_period_ns);
+  const double command_period = stats.config.joint_dynamics.command_period;
+  const std::int64_t position_every = sim::CommandPeriodsIn(
+      sensors.ball_position.period, command_period, "sim.sensors.ball_position.period");
+  const std::int64_t spin_every =
+      sim::CommandPeriodsIn(sensors.spin.period, command_period, "sim.sensors.spin.period");
   const auto blackout_ns =
       static_cast<std::int64_t>(std::llround(sensors.spin.contact_blackout * 1e9));
 

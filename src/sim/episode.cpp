@@ -18,8 +18,9 @@ using physics::BallState;
 using physics::ContactEvent;
 using physics::ContactSurface;
 
-// Periods of the command grid in `period`; throws naming `key` unless it is a whole number.
-std::int64_t PeriodsOf(double period, double command_period, const std::string& key) {
+}  // namespace
+
+std::int64_t CommandPeriodsIn(double period, double command_period, const std::string& key) {
   const double ratio = period / command_period;
   const double whole = std::round(ratio);
   if (whole >= 1.0 && std::abs(ratio - whole) <= 1e-9 * whole)
@@ -28,6 +29,13 @@ std::int64_t PeriodsOf(double period, double command_period, const std::string& 
                           "command_period (" + std::to_string(command_period) + " s), got " +
                           std::to_string(period) + " s");
 }
+
+double MinimumEpisodeGap(const SensorModelsConfig& sensors) {
+  return std::max(
+      {sensors.ball_position.latency_max, sensors.spin.latency_max, sensors.spin.contact_blackout});
+}
+
+namespace {
 
 std::vector<double> ReadyPose(const World& world) {
   return world.robot_config().ready;
@@ -271,10 +279,18 @@ Simulator::Simulator(const physics::PhysicsParams& physics,
              core::Rng(sensors.seed).Fork(kTablePerturbationStream)),
       position_sensor_(sensors.ball_position, core::Rng(sensors.seed).Fork(kBallPositionStream)),
       spin_sensor_(sensors.spin, core::Rng(sensors.seed).Fork(kSpinStream)) {
-  position_every_ = PeriodsOf(sensors.ball_position.period, dynamics.command_period,
-                              "sim.sensors.ball_position.period");
-  spin_every_ = PeriodsOf(sensors.spin.period, dynamics.command_period, "sim.sensors.spin.period");
-  gap_steps_ = PeriodsOf(sim.episode.gap, dynamics.command_period, "sim.episode.gap");
+  position_every_ = CommandPeriodsIn(sensors.ball_position.period, dynamics.command_period,
+                                     "sim.sensors.ball_position.period");
+  spin_every_ =
+      CommandPeriodsIn(sensors.spin.period, dynamics.command_period, "sim.sensors.spin.period");
+  gap_steps_ = CommandPeriodsIn(sim.episode.gap, dynamics.command_period, "sim.episode.gap");
+  if (sim.episode.gap < MinimumEpisodeGap(sensors)) {
+    throw core::ConfigError(
+        "sim.episode.gap: expected at least every sensor's latency_max and "
+        "the spin contact_blackout (" +
+        std::to_string(MinimumEpisodeGap(sensors)) + " s), got " + std::to_string(sim.episode.gap) +
+        " s");
+  }
   commands_.resize(dynamics.joints.size());
   q_command_ = robot::JointVector::Zero(static_cast<Eigen::Index>(dynamics.joints.size()));
   pending_.reserve(64);
@@ -330,6 +346,10 @@ EpisodeResult Simulator::RunEpisode(const InitialState& initial, RobotController
   world_.Reset(result.t_start, initial.shot.State(),
                Eigen::Map<const robot::JointVector>(config_.robot.ready.data(), n));
   controller.BeginEpisode(world_, initial);
+  // The opening shot left the opponent's racket: a contact event for the spin estimator (its
+  // bias is redrawn, so every episode's stretches are independent), without the blackout (the
+  // opponent's contact is not simulated).
+  spin_sensor_.OnContact(result.t_start, false);
   if (observer != nullptr) {
     observer->OnEpisodeStart(result.index, result.t_start, initial);
     observer->OnTruth(result.index, result.t_start, world_.ball(), true, world_.robot());

@@ -31,13 +31,14 @@ double StrikeSolver::LandingError(const BallState& ball, TableHalf striker,
   if (after != nullptr) *after = out;
   if (predictor_.CheckStart(out)) return 1.0;
   predictor_.Predict(out, 0.0, kHorizon, kHorizon, scratch_);
-  const TableHalf far = striker == TableHalf::kRobot ? TableHalf::kOpponent : TableHalf::kRobot;
-  if (const auto landing = predictor_.Landing(scratch_, far)) {
-    return std::abs(landing->p.x()) - depth;
-  }
-  const bool short_ball = scratch_.end == physics::TrajectoryEnd::kNet ||
-                          predictor_.Landing(scratch_, striker).has_value();
-  return short_ball ? -1.0 : 1.0;
+  // The stroke's first contact decides: the far half's table (at some depth), the own half or
+  // the net (short), the floor or nothing (long).
+  if (scratch_.events.empty()) return 1.0;
+  const physics::ContactEvent& first = scratch_.events.front();
+  if (first.surface == physics::ContactSurface::kNet) return -1.0;
+  if (first.surface != physics::ContactSurface::kTable) return 1.0;
+  const bool far_half = (first.p.x() > 0.0) == (striker == TableHalf::kRobot);
+  return far_half ? std::abs(first.p.x()) - depth : -1.0;
 }
 
 std::optional<Stroke> StrikeSolver::Solve(const BallState& ball, TableHalf striker,

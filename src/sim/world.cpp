@@ -206,7 +206,9 @@ std::optional<ContactEvent> World::FindRacketContact(const BallState& from, doub
   physics::RacketPose racket;
   racket.rotation = pose.linear();
   racket.velocity = twist.linear + twist.angular.cross(point - pose.translation());
-  if (!physics::RacketContactFrame(ball.v, racket).approaching) return std::nullopt;
+  // The ball must move into the face on its side, relative to the racket (a racket that moves
+  // away faster than the ball is not met).
+  if (!(start.side * n.dot(ball.v - racket.velocity) < 0.0)) return std::nullopt;
   const physics::ContactOutcome out = racket_model_.Apply(ball.v, ball.w, racket);
   ContactEvent event;
   event.t = t;
@@ -243,8 +245,7 @@ const WorldStep& World::Step(std::span<const robot::JointCommand> commands) {
     const double t_from = t;
     BallState state = ball_;
     std::optional<ContactEvent> contact;
-    const physics::TrajectoryEnd end =
-        predictor_.AdvanceToContact(state, t, step_end_time_, contact);
+    physics::TrajectoryEnd end = predictor_.AdvanceToContact(state, t, step_end_time_, contact);
     if (racket_enabled_ && !racket_hit) {
       if (auto hit = FindRacketContact(from, t_from, contact ? contact->t : t)) {
         ball_ = {hit->p, hit->v, hit->w};
@@ -264,6 +265,8 @@ const WorldStep& World::Step(std::span<const robot::JointCommand> commands) {
       step_.contacts.push_back(event);
     }
     ball_ = state;
+    if (end == physics::TrajectoryEnd::kTimeLimit && step_.contacts.size() >= physics::kMaxContacts)
+      end = physics::TrajectoryEnd::kContactLimit;  // degenerate parameters: bouncing in place
     if (end != physics::TrajectoryEnd::kTimeLimit) {
       ball_end_ = end;
       step_.ball_end = end;

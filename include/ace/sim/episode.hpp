@@ -7,8 +7,10 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "ace/core/config.hpp"
@@ -39,7 +41,7 @@ const char* ToString(EpisodeEnd end);
 struct EpisodeConfig {
   double max_duration = 3.0;  // [s]
   double pass_margin = 0.1;   // behind the racket face centre along -x [m]
-  double gap = 0.1;           // pause between episodes, >= every sensor's latency_max [s]
+  double gap = 0.1;           // pause between episodes, >= MinimumEpisodeGap [s]
 };
 
 // Equation 10 (its form is ours where the paper is truncated; docs/simulation.md, "Rewards").
@@ -72,8 +74,16 @@ struct SimConfig {
 };
 
 // Reads `sim.robot`, `sim.episode`, `sim.reward` and `sim.scripted`; throws core::ConfigError.
-// `sensors` is checked against episode.gap (gap >= both latency_max).
+// `sensors` is checked against episode.gap (gap >= MinimumEpisodeGap).
 SimConfig ParseSimConfig(const core::ConfigNode& sim, const SensorModelsConfig& sensors);
+
+// period / command_period when it is a whole number >= 1; otherwise throws core::ConfigError
+// naming `key`.
+std::int64_t CommandPeriodsIn(double period, double command_period, const std::string& key);
+
+// The shortest pause between episodes: every measurement of an episode arrives, and its racket
+// blackout closes, before the next one starts.
+double MinimumEpisodeGap(const SensorModelsConfig& sensors);
 
 // The spin component about the ball frame's y axis: x along the horizontal velocity, z up,
 // y = z x x. Positive is topspin whichever way the ball flies; 0 for a vertical velocity.
@@ -138,9 +148,12 @@ class ScriptedStriker : public RobotController {
   void Command(double t, std::span<robot::JointCommand> out) override;
 
   bool planned() const { return planned_; }
+  // The planned hit time; NaN without a plan.
   // "planned", or why the last episode has no plan.
   const char* plan_status() const { return status_; }
-  double planned_hit_time() const { return t_hit_; }
+  double planned_hit_time() const {
+    return planned_ ? t_hit_ : std::numeric_limits<double>::quiet_NaN();
+  }
 
  private:
   // q(t) = sum c_k (t - t0)^k on [t0, t0 + duration].
@@ -189,8 +202,8 @@ class EpisodeObserver {
 // (time k T with k a multiple of period / T) from each episode's start to its end.
 class Simulator {
  public:
-  // Throws core::ConfigError as World, and for a sensor period or episode gap that is not a
-  // whole multiple of the command period.
+  // Throws core::ConfigError as World, for a sensor period or episode gap that is not a whole
+  // multiple of the command period, and for a gap below MinimumEpisodeGap.
   Simulator(const physics::PhysicsParams& physics, const robot::JointDynamicsConfig& dynamics,
             const robot::JointLimits& limits, const SensorModelsConfig& sensors,
             const SimConfig& sim);
