@@ -14,6 +14,7 @@
 #include "json_input.hpp"
 #include "log_command.hpp"
 #include "physics_command.hpp"
+#include "qp_command.hpp"
 #include "sim_command.hpp"
 
 namespace {
@@ -66,13 +67,13 @@ int main(int argc, char** argv) {
   CLI::App* dump = config->add_subcommand("dump", "print the merged YAML");
   config->add_subcommand("check", "load and validate, print nothing on success");
 
-  CLI::App* bench =
-      cli.add_subcommand("bench", "Google Benchmark suites: physics, mcap, robot, sim, all");
+  CLI::App* bench = cli.add_subcommand(
+      "bench", "Google Benchmark suites: physics, mcap, robot, sim, control, all");
   std::string suite;
   std::vector<std::string> bench_args;
-  bench->add_option("suite", suite, "physics | mcap | robot | sim | all")
+  bench->add_option("suite", suite, "physics | mcap | robot | sim | control | all")
       ->required()
-      ->check(CLI::IsMember({"physics", "mcap", "robot", "sim", "all"}));
+      ->check(CLI::IsMember({"physics", "mcap", "robot", "sim", "control", "all"}));
   bench->add_option("benchmark_args", bench_args, "passed to Google Benchmark (after --)");
   bench->allow_extras();
 
@@ -97,6 +98,17 @@ int main(int argc, char** argv) {
   CLI::App* stats = sim->add_subcommand("stats", "outcomes and sensor statistics of a sim log");
   std::string stats_file;
   stats->add_option("file", stats_file, "MCAP log written by sim run")->required();
+
+  CLI::App* qp = cli.add_subcommand("qp", "the dual active-set QP solver on a JSON problem");
+  qp->require_subcommand(1);
+  std::string qp_file;
+  int qp_repeat = 1000;
+  CLI::App* qp_solve = qp->add_subcommand("solve", "solve once, print x, y, exit flag as JSON");
+  qp_solve->add_option("file", qp_file, "QP file (docs/control.md)")->required();
+  CLI::App* qp_bench = qp->add_subcommand("bench", "median and p99 microseconds, cold and warm");
+  qp_bench->add_option("file", qp_file, "QP file (docs/control.md)")->required();
+  qp_bench->add_option("--repeat", qp_repeat, "solves of each kind")
+      ->check(CLI::Range(1, 10000000));
 
   CLI::App* demo = cli.add_subcommand("demo", "predicted rally written to an MCAP log");
   std::string demo_output;
@@ -135,6 +147,8 @@ int main(int argc, char** argv) {
           resolved, shot_count,
           *seed_option ? std::optional<std::uint64_t>(shot_seed) : std::nullopt, std::cout);
     }
+    if (*qp_solve) return tool::RunQpSolve(qp_file, std::cout);
+    if (*qp_bench) return tool::RunQpBench(qp_file, qp_repeat, std::cout);
     if (*run) return tool::RunSimRun(resolved, run_shots, run_robot, run_out, std::cout);
     if (*stats) return tool::RunSimStats(stats_file, std::cout);
     if (*demo) {

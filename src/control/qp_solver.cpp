@@ -1,0 +1,435 @@
+// The dual active-set QP solver; the method and its notation are in docs/control.md.
+#include "ace/control/qp_solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace ace::control {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+int Sign(QpSide side) {
+  return side == QpSide::kLower ? -1 : 1;  // equalities use the upper convention
+}
+
+// a . b over n entries, with four accumulators (the loop is latency-bound otherwise; we do not
+// let the compiler reassociate floating point).
+double Dot(const double* a, const double* b, int n) {
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  int i = 0;
+  for (; i + 4 <= n; i += 4) {
+    s0 += a[i] * b[i];
+    s1 += a[i + 1] * b[i + 1];
+    s2 += a[i + 2] * b[i + 2];
+    s3 += a[i + 3] * b[i + 3];
+  }
+  for (; i < n; ++i)
+    s0 += a[i] * b[i];
+  return (s0 + s1) + (s2 + s3);
+}
+
+}  // namespace
+
+const char* ToString(QpExit exit) {
+  switch (exit) {
+    case QpExit::kOptimal:
+      return "optimal";
+    case QpExit::kInfeasible:
+      return "infeasible";
+    case QpExit::kIterationLimit:
+      return "iteration_limit";
+    case QpExit::kNotConvex:
+      return "not_convex";
+    case QpExit::kInvalidInput:
+      return "invalid_input";
+    case QpExit::kNotSetUp:
+      return "not_set_up";
+  }
+  return "?";
+}
+
+QpSolver::QpSolver(int max_n, int max_m, QpSettings settings)
+    : settings_(settings),
+      max_n_(std::max(max_n, 0)),
+      max_m_(std::max(max_m, 0)),
+      r_inv_(max_n_, max_n_),
+      chol_(max_n_, max_n_),
+      rows_(max_m_, max_n_),
+      norms2_(max_m_),
+      v_(max_n_),
+      lower_(max_m_),
+      upper_(max_m_),
+      working_(static_cast<std::size_t>(max_n_)),
+      position_(static_cast<std::size_t>(max_m_), -1),
+      l_factor_(max_n_, max_n_),
+      d_(max_n_),
+      lambda_(max_n_),
+      mu_(max_n_),
+      bound_w_(max_n_),
+      y_w_(max_n_),
+      work_(max_n_),
+      step_(max_n_),
+      u_(max_n_),
+      x_(max_n_),
+      y_(max_m_),
+      slack_(max_m_),
+      pending_(static_cast<std::size_t>(max_n_)) {}
+
+bool QpSolver::Cholesky(const Eigen::Ref<const Eigen::MatrixXd>& H) {
+  // R (upper, H = R'R, column-major in chol_): column j of R from the columns before it.
+  Eigen::MatrixXd& r = chol_;
+  const std::ptrdiff_t ld = r.rows();
+  double largest = 0.0;
+  for (int j = 0; j < n_; ++j)
+    largest = std::max(largest, std::abs(H(j, j)));
+  for (int j = 0; j < n_; ++j) {
+    const double* col_j = r.data() + j * ld;
+    const double s = H(j, j) - Dot(col_j, col_j, j);
+    if (!(s > settings_.cholesky_tolerance * largest)) return false;
+    const double rjj = std::sqrt(s);
+    r(j, j) = rjj;
+    for (int i = j + 1; i < n_; ++i)
+      r(j, i) = (H(j, i) - Dot(col_j, r.data() + i * ld, j)) / rjj;
+  }
+  // Row i of R^-1 (row-major r_inv_) from R^-1 R = I: x_j = (delta_ij - x_(i..j-1) . R_(i..j-1, j))
+  // / R_jj for j >= i.
+  for (int i = 0; i < n_; ++i) {
+    double* x = r_inv_.data() + static_cast<std::ptrdiff_t>(i) * r_inv_.cols();
+    std::fill(x, x + i, 0.0);
+    x[i] = 1.0 / r(i, i);
+    for (int j = i + 1; j < n_; ++j)
+      x[j] = -Dot(x + i, r.data() + j * ld + i, j - i) / r(j, j);
+  }
+  return true;
+}
+
+QpExit QpSolver::Setup(const Eigen::Ref<const Eigen::MatrixXd>& H,
+                       const Eigen::Ref<const Eigen::MatrixXd>& A, int ms) {
+  ready_ = false;
+  k_ = 0;
+  pending_set_ = false;
+  const auto n = static_cast<int>(H.rows());
+  const auto m = ms + static_cast<int>(A.rows());
+  if (H.cols() != n || n > max_n_ || n < 1 || ms < 0 || ms > n || m > max_m_ ||
+      (A.rows() > 0 && A.cols() != n) || !H.allFinite() || !A.allFinite()) {
+    return QpExit::kInvalidInput;
+  }
+  n_ = n;
+  m_ = m;
+  ms_ = ms;
+  std::fill(position_.begin(), position_.end(), -1);
+  if (!Cholesky(H)) return QpExit::kNotConvex;
+  // Least-distance rows: e_i' R^-1 for the simple bounds, a_i' R^-1 for the others.
+  for (int i = 0; i < ms_; ++i)
+    rows_.row(i).head(n_) = r_inv_.row(i).head(n_);
+  // A R^-1 by Eigen's triangular product (blocking on the stack at these sizes).
+  if (m_ > ms_) {
+    rows_.block(ms_, 0, m_ - ms_, n_).noalias() =
+        A * r_inv_.topLeftCorner(n_, n_).triangularView<Eigen::Upper>();
+  }
+  for (int i = 0; i < m_; ++i)
+    norms2_(i) = rows_.row(i).head(n_).squaredNorm();
+  ready_ = true;
+  return QpExit::kOptimal;
+}
+
+void QpSolver::SetWorkingSet(std::span<const QpActiveConstraint> set) {
+  const std::size_t count = std::min(set.size(), pending_.size());
+  std::copy_n(set.begin(), count, pending_.begin());
+  pending_count_ = static_cast<int>(count);
+  pending_set_ = true;
+}
+
+double QpSolver::Bound(int j, QpSide side) const {
+  return side == QpSide::kUpper ? upper_(j) : lower_(j);
+}
+
+void QpSolver::ForwardFrom(int first) {
+  // y = L^-1 b_W for the positions from `first` on (those before are unchanged).
+  for (int p = first; p < k_; ++p)
+    y_w_(p) = bound_w_(p) - Dot(LRow(p), y_w_.data(), p);
+}
+
+bool QpSolver::TryAdd(int j, QpSide side) {
+  // g = M_W m_j; L z = g; l = D^-1 z; the new pivot is |m_j|^2 - z' D^-1 z.
+  const double* row_j = rows_.data() + static_cast<std::ptrdiff_t>(j) * rows_.cols();
+  for (int p = 0; p < k_; ++p) {
+    step_(p) = Dot(row_j, RowOf(working_[static_cast<std::size_t>(p)].index), n_) -
+               Dot(LRow(p), step_.data(), p);
+  }
+  double pivot = norms2_(j);
+  for (int p = 0; p < k_; ++p) {
+    work_(p) = step_(p) / d_(p);
+    pivot -= step_(p) * work_(p);
+  }
+  if (k_ >= n_ || !(pivot > settings_.pivot_tolerance * norms2_(j))) return false;
+  double y = Bound(j, side);
+  for (int q = 0; q < k_; ++q) {
+    l_factor_(k_, q) = work_(q);
+    y -= work_(q) * y_w_(q);
+  }
+  d_(k_) = pivot;
+  bound_w_(k_) = Bound(j, side);
+  y_w_(k_) = y;
+  working_[static_cast<std::size_t>(k_)] = {j, side};
+  position_[static_cast<std::size_t>(j)] = k_;
+  lambda_(k_) = 0.0;
+  ++k_;
+  return true;
+}
+
+void QpSolver::Remove(int r) {
+  // Deleting row and column r of M_W M_W' = L D L' leaves the leading factor and the rows below
+  // unchanged except for the trailing block, which absorbs d_r l l' (l: column r below the
+  // diagonal): a rank-one update (Gill, Golub, Murray, Saunders 1974, method C1).
+  const int t = k_ - r - 1;
+  double alpha = d_(r);
+  for (int i = 0; i < t; ++i)
+    work_(i) = l_factor_(r + 1 + i, r);
+  for (int jj = 0; jj < t; ++jj) {
+    const int J = r + 1 + jj;
+    const double p = work_(jj);
+    const double dj = d_(J);
+    const double dn = dj + alpha * p * p;
+    const double beta = p * alpha / dn;
+    alpha = dj * alpha / dn;
+    d_(J) = dn;
+    for (int ii = jj + 1; ii < t; ++ii) {
+      const int I = r + 1 + ii;
+      work_(ii) -= p * l_factor_(I, J);
+      l_factor_(I, J) += beta * work_(ii);
+    }
+  }
+  position_[static_cast<std::size_t>(working_[static_cast<std::size_t>(r)].index)] = -1;
+  for (int I = r + 1; I < k_; ++I) {
+    for (int c = 0; c < r; ++c)
+      l_factor_(I - 1, c) = l_factor_(I, c);
+    for (int c = r + 1; c < I; ++c)
+      l_factor_(I - 1, c - 1) = l_factor_(I, c);
+    d_(I - 1) = d_(I);
+    lambda_(I - 1) = lambda_(I);
+    bound_w_(I - 1) = bound_w_(I);
+    working_[static_cast<std::size_t>(I - 1)] = working_[static_cast<std::size_t>(I)];
+    position_[static_cast<std::size_t>(working_[static_cast<std::size_t>(I - 1)].index)] = I - 1;
+  }
+  --k_;
+  ForwardFrom(r);
+}
+
+void QpSolver::SolveWorkingSet() {
+  // L' mu = D^-1 y, with y = L^-1 b_W kept up to date by TryAdd and Remove; row p of L, once
+  // mu_p is known, updates every earlier entry (independent updates, no dependency chain).
+  for (int p = 0; p < k_; ++p)
+    mu_(p) = y_w_(p) / d_(p);
+  for (int p = k_ - 1; p > 0; --p) {
+    const double* row = LRow(p);
+    const double mu_p = mu_(p);
+    for (int q = 0; q < p; ++q)
+      mu_(q) -= row[q] * mu_p;
+  }
+}
+
+bool QpSolver::KeepsWorkingSet(const Eigen::Ref<const Eigen::VectorXd>& bl,
+                               const Eigen::Ref<const Eigen::VectorXd>& bu) const {
+  // Every member still has its kind of bound, and every equality is a member.
+  int equalities = 0;
+  for (int i = 0; i < m_; ++i)
+    equalities += bl(i) == bu(i);
+  for (int p = 0; p < k_; ++p) {
+    const QpActiveConstraint& c = working_[static_cast<std::size_t>(p)];
+    const bool equality = bl(c.index) == bu(c.index);
+    if (equality != (c.side == QpSide::kEquality)) return false;
+    if (equality) {
+      --equalities;
+    } else if (!std::isfinite(c.side == QpSide::kUpper ? bu(c.index) : bl(c.index))) {
+      return false;
+    }
+  }
+  return equalities == 0;
+}
+
+QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
+                       const Eigen::Ref<const Eigen::VectorXd>& bl,
+                       const Eigen::Ref<const Eigen::VectorXd>& bu, bool warm_start) {
+  iterations_ = 0;
+  if (!ready_) return QpExit::kNotSetUp;
+  if (f.size() != n_ || bl.size() != m_ || bu.size() != m_ || !f.allFinite())
+    return QpExit::kInvalidInput;
+  for (int i = 0; i < m_; ++i) {
+    // NaN fails every comparison; a lower bound of +inf or an upper of -inf is no bound.
+    if (!(bl(i) <= bu(i)) || bl(i) == kInf || bu(i) == -kInf) return QpExit::kInvalidInput;
+  }
+
+  // v = R^-T f and the bounds of the least-distance problem.
+  v_.head(n_).setZero();
+  for (int k = 0; k < n_; ++k) {
+    const double* inv_k = r_inv_.data() + static_cast<std::ptrdiff_t>(k) * r_inv_.cols();
+    const double fk = f(k);
+    for (int i = k; i < n_; ++i)
+      v_(i) += inv_k[i] * fk;
+  }
+  for (int i = 0; i < m_; ++i) {
+    const double mv = rows_.row(i).head(n_).dot(v_.head(n_));
+    lower_(i) = bl(i) + mv;
+    upper_(i) = bu(i) + mv;
+  }
+
+  if (warm_start && !pending_set_ && KeepsWorkingSet(bl, bu)) {
+    // The previous solve's set and its factor still hold (M has not changed since): only the
+    // active bounds and L^-1 b_W are new.
+    for (int p = 0; p < k_; ++p) {
+      const QpActiveConstraint& c = working_[static_cast<std::size_t>(p)];
+      bound_w_(p) = Bound(c.index, c.side);
+      lambda_(p) = 0.0;
+    }
+    ForwardFrom(0);
+  } else {
+    // The starting working set: the equalities, then the warm start's inequalities.
+    if (warm_start && !pending_set_) {
+      pending_count_ = k_;
+      std::copy_n(working_.begin(), k_, pending_.begin());
+    }
+    const int warm_count = warm_start ? pending_count_ : 0;
+    for (int p = 0; p < k_; ++p)
+      position_[static_cast<std::size_t>(working_[static_cast<std::size_t>(p)].index)] = -1;
+    k_ = 0;
+    for (int i = 0; i < m_; ++i) {
+      if (bl(i) == bu(i)) TryAdd(i, QpSide::kEquality);  // a dependent equality is checked later
+    }
+    for (int p = 0; p < warm_count; ++p) {
+      const QpActiveConstraint c = pending_[static_cast<std::size_t>(p)];
+      if (c.index < 0 || c.index >= m_ || position_[static_cast<std::size_t>(c.index)] >= 0 ||
+          c.side == QpSide::kEquality)
+        continue;
+      const double bound = c.side == QpSide::kUpper ? bu(c.index) : bl(c.index);
+      if (std::isfinite(bound)) TryAdd(c.index, c.side);
+    }
+  }
+  pending_set_ = false;
+
+  for (iterations_ = 1; iterations_ <= settings_.max_iterations; ++iterations_) {
+    SolveWorkingSet();
+    // Step from lambda towards the working set's multipliers lambda* = -side mu; an inequality
+    // whose lambda* is negative blocks: it leaves the set where its lambda reaches 0.
+    double alpha = 1.0;
+    int blocking = -1;
+    for (int p = 0; p < k_; ++p) {
+      const QpSide side = working_[static_cast<std::size_t>(p)].side;
+      if (side == QpSide::kEquality) continue;
+      const double target = -Sign(side) * mu_(p);
+      if (target < -settings_.dual_tolerance) {
+        const double a = lambda_(p) / (lambda_(p) - target);
+        if (a < alpha) {
+          alpha = a;
+          blocking = p;
+        }
+      }
+    }
+    if (blocking >= 0) {
+      for (int p = 0; p < k_; ++p) {
+        const double target = -Sign(working_[static_cast<std::size_t>(p)].side) * mu_(p);
+        lambda_(p) += alpha * (target - lambda_(p));
+      }
+      Remove(blocking);
+      continue;
+    }
+    for (int p = 0; p < k_; ++p)
+      lambda_(p) = -Sign(working_[static_cast<std::size_t>(p)].side) * mu_(p);
+
+    // The primal point of this working set and the constraint it violates most.
+    // (Locals for the arrays: stores through u_ would otherwise make the compiler reload every
+    // member pointer in these loops.)
+    const int n = n_;
+    const int m = m_;
+    double* __restrict u = u_.data();
+    std::fill(u, u + n, 0.0);
+    for (int p = 0; p < k_; ++p) {
+      const double* __restrict row = RowOf(working_[static_cast<std::size_t>(p)].index);
+      const double mu = mu_(p);
+      for (int c = 0; c < n; ++c)
+        u[c] += mu * row[c];
+    }
+    double worst = settings_.primal_tolerance;
+    int j = -1;
+    int violated_sign = 1;
+    slack_.head(m).noalias() = rows_.topLeftCorner(m, n) * u_.head(n);
+    const double* slack = slack_.data();
+    const double* upper = upper_.data();
+    const double* lower = lower_.data();
+    const int* position = position_.data();
+    for (int i = 0; i < m; ++i) {
+      if (position[i] >= 0) continue;
+      const double s = slack[i];
+      const double above = s - upper[i];
+      const double below = lower[i] - s;
+      if (above > worst) {
+        worst = above;
+        j = i;
+        violated_sign = 1;
+      }
+      if (below > worst) {
+        worst = below;
+        j = i;
+        violated_sign = -1;
+      }
+    }
+    if (j < 0) {
+      // Optimal: x = R^-1 (u - v), y = -mu on the working set.
+      for (int i = 0; i < n_; ++i) {
+        double s = 0.0;
+        const double* inv_i = r_inv_.data() + static_cast<std::ptrdiff_t>(i) * r_inv_.cols();
+        for (int k = i; k < n_; ++k)
+          s += inv_i[k] * (u_(k) - v_(k));
+        x_(i) = s;
+      }
+      y_.head(m_).setZero();
+      for (int p = 0; p < k_; ++p)
+        y_(working_[static_cast<std::size_t>(p)].index) = -mu_(p);
+      objective_ = 0.5 * (u_.head(n_).squaredNorm() - v_.head(n_).squaredNorm());
+      return QpExit::kOptimal;
+    }
+
+    const QpSide side =
+        bl(j) == bu(j) ? QpSide::kEquality : (violated_sign > 0 ? QpSide::kUpper : QpSide::kLower);
+    double added_lambda = 0.0;
+    while (!TryAdd(j, side)) {
+      // m_j depends on the working set's rows: move lambda along the null-space direction that
+      // raises the dual (lambda_j grows at rate 1, the others by -side_p side_j w_p with
+      // w = (M_W M_W')^-1 M_W m_j) until an inequality's lambda reaches 0; it leaves. No such
+      // inequality: the dual is unbounded, the primal infeasible.
+      for (int p = 0; p < k_; ++p)
+        step_(p) = work_(p);
+      for (int p = k_ - 1; p > 0; --p) {
+        const double* row = LRow(p);
+        for (int q = 0; q < p; ++q)
+          step_(q) -= row[q] * step_(p);
+      }  // w = L^-T D^-1 L^-1 g
+      double t = kInf;
+      int leaving = -1;
+      for (int p = 0; p < k_; ++p) {
+        const QpSide side_p = working_[static_cast<std::size_t>(p)].side;
+        const double rate = -Sign(side_p) * violated_sign * step_(p);
+        if (side_p == QpSide::kEquality || !(rate < -settings_.dual_tolerance)) continue;
+        const double tp = lambda_(p) / -rate;
+        if (tp < t) {
+          t = tp;
+          leaving = p;
+        }
+      }
+      if (leaving < 0) return QpExit::kInfeasible;
+      for (int p = 0; p < k_; ++p)
+        lambda_(p) +=
+            t * -Sign(working_[static_cast<std::size_t>(p)].side) * violated_sign * step_(p);
+      added_lambda += t;
+      Remove(leaving);
+    }
+    // lambda of the new member in the stored convention (equalities: -mu, with mu = -side t).
+    lambda_(k_ - 1) = side == QpSide::kEquality ? violated_sign * added_lambda : added_lambda;
+  }
+  iterations_ = settings_.max_iterations;
+  return QpExit::kIterationLimit;
+}
+
+}  // namespace ace::control
