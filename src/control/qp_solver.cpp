@@ -270,10 +270,13 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
     for (int i = k; i < n_; ++i)
       v_(i) += inv_k[i] * fk;
   }
-  for (int i = 0; i < m_; ++i) {
-    const double mv = rows_.row(i).head(n_).dot(v_.head(n_));
-    lower_(i) = bl(i) + mv;
-    upper_(i) = bu(i) + mv;
+  if (v_.head(n_).isZero(0.0)) {
+    lower_.head(m_) = bl;  // f = 0 (e.g. the jerk QPs): no shift
+    upper_.head(m_) = bu;
+  } else {
+    slack_.head(m_).noalias() = rows_.topLeftCorner(m_, n_) * v_.head(n_);
+    lower_.head(m_) = bl + slack_.head(m_);
+    upper_.head(m_) = bu + slack_.head(m_);
   }
 
   if (warm_start && !pending_set_ && KeepsWorkingSet(bl, bu)) {

@@ -2,11 +2,13 @@
 // reports (n = 20 variables, m = 40 general constraints): cold (Setup, the Cholesky factor and
 // the least-distance rows, plus Solve from an empty working set) and warm (Solve of a nearby
 // problem from the previous working set, the matrices kept). 64 problems, cycled; all feasible.
+#include <cmath>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 #include <Eigen/Core>
 
+#include "ace/control/jerk_trajectory.hpp"
 #include "ace/control/qp_solver.hpp"
 #include "ace/core/random.hpp"
 
@@ -93,5 +95,43 @@ void BM_QpRandomDenseWarm(benchmark::State& state) {
       static_cast<double>(iterations) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_QpRandomDenseWarm);
+
+// One joint's 32 ms jerk QP (32 jerks, 32 jerk bounds, 2 terminal equalities, 93 limit rows)
+// along a chain of plans: each starts from the previous plan's terminal state and aims at the
+// next point of a target moving like 0.5 sin(w t) (within the default shoulder's limits), as
+// the policy's mapped actions would move. Warm: from the previous plan's working set.
+void RunJerkPlans(benchmark::State& state, bool warm) {
+  ace::control::JerkTrajectoryPlanner planner(32, 0.001);
+  const ace::control::JointTrajectoryLimits limits{-2.0, 2.0, 4.5, 40.0, 2000.0};
+  std::vector<ace::control::JointSample> out(32);
+  const double w = 2.0;  // [rad/s] of the target's motion
+  ace::control::JointSample start{0.0, 0.5 * w, 0.0};
+  double t = 0.0;
+  std::int64_t iterations = 0, failures = 0;
+  for (auto _ : state) {
+    t += 0.032;
+    const ace::control::QpExit exit =
+        planner.Plan(start, 0.5 * std::sin(w * t), 0.5 * w * std::cos(w * t), limits, out, warm);
+    if (exit == ace::control::QpExit::kOptimal) {
+      start = out.back();
+    } else {
+      ++failures;
+    }
+    iterations += planner.solver().iterations();
+  }
+  state.counters["iterations"] =
+      static_cast<double>(iterations) / static_cast<double>(state.iterations());
+  state.counters["failures"] = static_cast<double>(failures);
+}
+
+void BM_QpJerkPlanWarm(benchmark::State& state) {
+  RunJerkPlans(state, true);
+}
+BENCHMARK(BM_QpJerkPlanWarm);
+
+void BM_QpJerkPlanCold(benchmark::State& state) {
+  RunJerkPlans(state, false);
+}
+BENCHMARK(BM_QpJerkPlanCold);
 
 }  // namespace

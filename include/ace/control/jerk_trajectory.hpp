@@ -1,0 +1,67 @@
+// Jerk-minimising joint trajectories (issue 6, deliverable 4): each joint's reference over the
+// horizon is T cubic segments of one command period h (constant jerk on each), from the joint's
+// current state (q, qd, qdd) to the mapped terminal position and velocity, minimising the
+// integrated squared jerk subject to the joint's position, velocity, acceleration and jerk
+// limits at every sample. One QP per joint and step (docs/control.md, "Jerk-minimising
+// trajectories"), solved by the dual active-set solver; its matrices depend only on T and h, so
+// they are set up once and every plan is a warm-started solve.
+#pragma once
+
+#include <span>
+
+#include "ace/control/qp_solver.hpp"
+
+namespace ace::control {
+
+// A joint's state at a sample: position, velocity, acceleration ([m] or [rad] and their rates).
+struct JointSample {
+  double q = 0.0;
+  double qd = 0.0;
+  double qdd = 0.0;
+};
+
+struct JointTrajectoryLimits {
+  double position_min = 0.0;
+  double position_max = 0.0;
+  double velocity = 0.0;      // |qd| <= velocity
+  double acceleration = 0.0;  // |qdd| <= acceleration
+  double jerk = 0.0;          // |qddd| <= jerk
+};
+
+// Plans one joint. Not thread-safe (the solver's workspace); one planner per joint keeps each
+// joint's warm start.
+class JerkTrajectoryPlanner {
+ public:
+  // `segments` (T) periods of `period` (h) seconds: the horizon is T h.
+  JerkTrajectoryPlanner(int segments, double period);
+
+  // The T samples at h, 2h, ..., Th (out.size() must be T) from `start` at time 0, ending at
+  // (q_target, qd_target) with the least integrated squared jerk within `limits`. Returns the
+  // solver's exit flag: kInfeasible when the target cannot be reached within the limits (the
+  // feasible-action mapper exists to prevent it); `out` is written only when kOptimal. With
+  // warm_start the previous plan's active set starts the solve. Does not allocate.
+  QpExit Plan(const JointSample& start, double q_target, double qd_target,
+              const JointTrajectoryLimits& limits, std::span<JointSample> out,
+              bool warm_start = true);
+
+  int segments() const { return segments_; }
+  double period() const { return period_; }
+  // The jerks of the last optimal plan, one per segment; its integrated squared jerk is
+  // h sum j^2.
+  const Eigen::VectorXd& jerks() const { return jerks_; }
+  const QpSolver& solver() const { return solver_; }
+
+ private:
+  int segments_;
+  double period_;
+  QpSolver solver_;
+  // Constraint rows in the scaled jerks x = h^3 j: the terminal position and h times the terminal
+  // velocity (equalities), then for each sample before the last the position, h times the
+  // velocity and h^2 times the acceleration; the jerks' own bounds are simple bounds on x.
+  Eigen::MatrixXd rows_;
+  Eigen::MatrixXd hessian_;
+  Eigen::VectorXd f_, bl_, bu_;
+  Eigen::VectorXd jerks_;
+};
+
+}  // namespace ace::control

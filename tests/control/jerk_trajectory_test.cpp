@@ -1,0 +1,165 @@
+// Jerk-minimising joint trajectories: the unconstrained plan is the closed-form minimum-jerk
+// solution, every limit holds at every sample on random reachable targets, consecutive plans
+// join, unreachable targets are refused, and planning does not allocate.
+#include "ace/control/jerk_trajectory.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <Eigen/Dense>
+
+#include "ace/core/random.hpp"
+#include "allocation_counter.hpp"
+
+namespace ace::test {
+namespace {
+
+using control::JerkTrajectoryPlanner;
+using control::JointSample;
+using control::JointTrajectoryLimits;
+using control::QpExit;
+
+constexpr int kSegments = 32;
+constexpr double kPeriod = 0.001;
+
+// The state after constant jerks, by the same kinematics written as a fine integration: each
+// segment in 100 sub-steps of exact constant-jerk motion (independent of the planner's gains).
+JointSample Simulate(JointSample s, const std::vector<double>& jerks, double h) {
+  for (const double j : jerks) {
+    const double dt = h / 100.0;
+    for (int k = 0; k < 100; ++k) {
+      s.q += dt * s.qd + 0.5 * dt * dt * s.qdd + dt * dt * dt / 6.0 * j;
+      s.qd += dt * s.qdd + 0.5 * dt * dt * j;
+      s.qdd += dt * j;
+    }
+  }
+  return s;
+}
+
+JointTrajectoryLimits Wide() {
+  return {-100.0, 100.0, 1e3, 1e5, 1e9};
+}
+
+TEST(JerkTrajectory, UnconstrainedPlanIsTheMinimumJerkSolution) {
+  JerkTrajectoryPlanner planner(kSegments, kPeriod);
+  const JointSample start{0.1, 0.5, 2.0};
+  const double q_target = 0.13;
+  const double qd_target = -0.2;
+  std::vector<JointSample> out(kSegments);
+  ASSERT_EQ(planner.Plan(start, q_target, qd_target, Wide(), out), QpExit::kOptimal);
+  // Minimum of sum j^2 subject to the two terminal equalities E j = e: j = E'(E E')^-1 e, with E
+  // built column by column from unit jerk pulses.
+  Eigen::MatrixXd e_matrix(2, kSegments);
+  const JointSample free = Simulate(start, std::vector<double>(kSegments, 0.0), kPeriod);
+  for (int i = 0; i < kSegments; ++i) {
+    std::vector<double> pulse(kSegments, 0.0);
+    pulse[static_cast<std::size_t>(i)] = 1.0;
+    const JointSample s = Simulate({0.0, 0.0, 0.0}, pulse, kPeriod);
+    e_matrix(0, i) = s.q;
+    e_matrix(1, i) = s.qd;
+  }
+  const Eigen::Vector2d e(q_target - free.q, qd_target - free.qd);
+  const Eigen::VectorXd expected =
+      e_matrix.transpose() * (e_matrix * e_matrix.transpose()).ldlt().solve(e);
+  EXPECT_LT((planner.jerks() - expected).lpNorm<Eigen::Infinity>(),
+            1e-6 * expected.lpNorm<Eigen::Infinity>());
+  EXPECT_NEAR(out.back().q, q_target, 1e-12);
+  EXPECT_NEAR(out.back().qd, qd_target, 1e-9);
+  // The samples are the constant-jerk motion of those jerks.
+  const JointSample end =
+      Simulate(start, {planner.jerks().data(), planner.jerks().data() + kSegments}, kPeriod);
+  EXPECT_NEAR(end.q, out.back().q, 1e-12);
+  EXPECT_NEAR(end.qdd, out.back().qdd, 1e-7);
+}
+
+TEST(JerkTrajectory, EveryLimitHoldsAtEverySampleOnReachableTargets) {
+  JerkTrajectoryPlanner planner(kSegments, kPeriod);
+  const JointTrajectoryLimits limits{-1.0, 1.0, 4.0, 40.0, 2000.0};
+  core::Rng rng(7);
+  std::vector<JointSample> out(kSegments);
+  int active = 0, accepted = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    // A start inside the limits and a target that an admissible jerk sequence reaches (kept only
+    // if it never leaves the limits). The sequences are bang-bang at the jerk limit, switching
+    // sign a few times, so that the targets lie near the edge of what is reachable and the
+    // optimum needs the limits.
+    JointSample start{rng.Uniform(-0.9, 0.9), rng.Uniform(-3.0, 3.0), rng.Uniform(-30.0, 30.0)};
+    std::vector<double> jerks(kSegments);
+    JointSample s = start;
+    bool inside = true;
+    double sign = rng.Uniform() < 0.5 ? -1.0 : 1.0;
+    for (int i = 0; i < kSegments && inside; ++i) {
+      if (rng.Uniform() < 0.15) sign = -sign;
+      jerks[static_cast<std::size_t>(i)] = sign * limits.jerk * rng.Uniform(0.9, 1.0);
+      s = Simulate(s, {jerks[static_cast<std::size_t>(i)]}, kPeriod);
+      inside = std::abs(s.q) <= 1.0 && std::abs(s.qd) <= 4.0 && std::abs(s.qdd) <= 40.0;
+    }
+    if (!inside) continue;
+    ASSERT_EQ(planner.Plan(start, s.q, s.qd, limits, out), QpExit::kOptimal) << trial;
+    double cost = 0.0, reference = 0.0;
+    for (int i = 0; i < kSegments; ++i) {
+      const JointSample& p = out[static_cast<std::size_t>(i)];
+      EXPECT_LE(std::abs(p.q), 1.0 + 1e-9) << trial;
+      EXPECT_LE(std::abs(p.qd), 4.0 + 1e-6) << trial;
+      EXPECT_LE(std::abs(p.qdd), 40.0 + 1e-3) << trial;
+      EXPECT_LE(std::abs(planner.jerks()(i)), 2000.0 + 1e-2) << trial;
+      cost += planner.jerks()(i) * planner.jerks()(i);
+      reference += jerks[static_cast<std::size_t>(i)] * jerks[static_cast<std::size_t>(i)];
+    }
+    EXPECT_NEAR(out.back().q, s.q, 1e-9) << trial;
+    EXPECT_NEAR(out.back().qd, s.qd, 1e-6) << trial;
+    EXPECT_LE(cost, reference * (1.0 + 1e-9)) << trial;  // optimal: no worse than the sequence
+    active += planner.solver().working_set().size() > 2;
+    ++accepted;
+  }
+  EXPECT_GT(accepted, 300);
+  EXPECT_GT(active, accepted / 4);  // limits were really in play
+}
+
+TEST(JerkTrajectory, ConsecutivePlansJoinAndWarmStartsAreShort) {
+  JerkTrajectoryPlanner planner(kSegments, kPeriod);
+  const JointTrajectoryLimits limits{-2.0, 2.0, 4.0, 40.0, 2000.0};
+  std::vector<JointSample> out(kSegments);
+  // Starting on the moving target (from rest it could not be caught: q_T <= T qd_T from rest).
+  JointSample start{0.0, 0.05 * 0.2 / 0.032, 0.0};
+  int iterations = 0;
+  for (int step = 0; step < 50; ++step) {
+    // A target moving like 0.05 sin(w t) sampled every 32 ms, with its velocity.
+    const double target = 0.05 * std::sin(0.2 * (step + 1));
+    const double velocity = 0.05 * 0.2 * std::cos(0.2 * (step + 1)) / 0.032;
+    ASSERT_EQ(planner.Plan(start, target, velocity, limits, out), QpExit::kOptimal) << step;
+    if (step > 0) iterations += planner.solver().iterations();
+    start = out.back();  // the terminal state starts the next problem
+  }
+  EXPECT_LT(iterations, 49 * 6);
+}
+
+TEST(JerkTrajectory, UnreachableTargetsAreInfeasible) {
+  JerkTrajectoryPlanner planner(kSegments, kPeriod);
+  const JointTrajectoryLimits limits{-1.0, 1.0, 4.0, 40.0, 2000.0};
+  std::vector<JointSample> out(kSegments, JointSample{9.0, 9.0, 9.0});
+  // 0.5 rad in 32 ms needs far more than 4 rad/s.
+  EXPECT_EQ(planner.Plan({0.0, 0.0, 0.0}, 0.5, 0.0, limits, out), QpExit::kInfeasible);
+  EXPECT_EQ(out.front().q, 9.0);  // untouched
+  EXPECT_EQ(planner.Plan({0.0, 0.0, 0.0}, 1.5, 0.0, limits, out), QpExit::kInfeasible);
+  EXPECT_EQ(planner.Plan({0.0, 0.0, 0.0}, 0.0, 5.0, limits, out), QpExit::kInfeasible);
+  std::vector<JointSample> wrong(3);
+  EXPECT_EQ(planner.Plan({0.0, 0.0, 0.0}, 0.0, 0.0, limits, wrong), QpExit::kInvalidInput);
+}
+
+TEST(JerkTrajectory, PlanningDoesNotAllocate) {
+  JerkTrajectoryPlanner planner(kSegments, kPeriod);
+  const JointTrajectoryLimits limits{-2.0, 2.0, 4.0, 40.0, 2000.0};
+  std::vector<JointSample> out(kSegments);
+  JointSample start{0.0, 0.0, 0.0};
+  const std::uint64_t before = AllocationCount();
+  for (int step = 0; step < 100; ++step) {
+    planner.Plan(start, 0.3 * std::sin(0.1 * step), 0.0, limits, out, step % 2 == 0);
+    start = out.back();
+  }
+  EXPECT_EQ(AllocationCount(), before);
+}
+
+}  // namespace
+}  // namespace ace::test
