@@ -9,6 +9,11 @@ namespace ace::control {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Relative round-off of a computed dot product per term (a generous multiple of the machine
+// epsilon): a row's violation below kRoundoff n |m_i| |u| is noise, not a violation.
+constexpr double kRoundoff = 64.0 * std::numeric_limits<double>::epsilon();
+// Entries of the null-space direction below this times its largest are round-off.
+constexpr double kNullSpaceTolerance = 1e-9;
 
 int Sign(QpSide side) {
   return side == QpSide::kLower ? -1 : 1;  // equalities use the upper convention
@@ -58,11 +63,13 @@ QpSolver::QpSolver(int max_n, int max_m, QpSettings settings)
       chol_(max_n_, max_n_),
       rows_(max_m_, max_n_),
       norms2_(max_m_),
+      norms_(max_m_),
       v_(max_n_),
       lower_(max_m_),
       upper_(max_m_),
       working_(static_cast<std::size_t>(max_n_)),
       position_(static_cast<std::size_t>(max_m_), -1),
+      ignored_(static_cast<std::size_t>(max_m_), -1),
       l_factor_(max_n_, max_n_),
       d_(max_n_),
       lambda_(max_n_),
@@ -124,13 +131,23 @@ QpExit QpSolver::Setup(const Eigen::Ref<const Eigen::MatrixXd>& H,
   // Least-distance rows: e_i' R^-1 for the simple bounds, a_i' R^-1 for the others.
   for (int i = 0; i < ms_; ++i)
     rows_.row(i).head(n_) = r_inv_.row(i).head(n_);
-  // A R^-1 by Eigen's triangular product (blocking on the stack at these sizes).
-  if (m_ > ms_) {
-    rows_.block(ms_, 0, m_ - ms_, n_).noalias() =
-        A * r_inv_.topLeftCorner(n_, n_).triangularView<Eigen::Upper>();
+  // Row i of A R^-1 as a sum of R^-1's rows (row k is zero before column k). A plain loop: Eigen's
+  // triangular product takes its blocking buffers from the heap at larger sizes.
+  for (int i = 0; i < m_ - ms_; ++i) {
+    double* __restrict row = rows_.data() + static_cast<std::ptrdiff_t>(ms_ + i) * rows_.cols();
+    std::fill(row, row + n_, 0.0);
+    for (int k = 0; k < n_; ++k) {
+      const double a = A(i, k);
+      const double* __restrict inv_k =
+          r_inv_.data() + static_cast<std::ptrdiff_t>(k) * r_inv_.cols();
+      for (int c = k; c < n_; ++c)
+        row[c] += a * inv_k[c];
+    }
   }
-  for (int i = 0; i < m_; ++i)
+  for (int i = 0; i < m_; ++i) {
     norms2_(i) = rows_.row(i).head(n_).squaredNorm();
+    norms_(i) = std::sqrt(norms2_(i));
+  }
   ready_ = true;
   return QpExit::kOptimal;
 }
@@ -177,6 +194,7 @@ bool QpSolver::TryAdd(int j, QpSide side) {
   position_[static_cast<std::size_t>(j)] = k_;
   lambda_(k_) = 0.0;
   ++k_;
+  ++set_version_;
   return true;
 }
 
@@ -215,6 +233,7 @@ void QpSolver::Remove(int r) {
     position_[static_cast<std::size_t>(working_[static_cast<std::size_t>(I - 1)].index)] = I - 1;
   }
   --k_;
+  ++set_version_;
   ForwardFrom(r);
 }
 
@@ -262,6 +281,7 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
     if (!(bl(i) <= bu(i)) || bl(i) == kInf || bu(i) == -kInf) return QpExit::kInvalidInput;
   }
 
+  ++set_version_;  // new bounds: earlier round-off verdicts do not carry over
   // v = R^-T f and the bounds of the least-distance problem.
   v_.head(n_).setZero();
   for (int k = 0; k < n_; ++k) {
@@ -323,8 +343,9 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
       if (side == QpSide::kEquality) continue;
       const double target = -Sign(side) * mu_(p);
       if (target < -settings_.dual_tolerance) {
-        const double a = lambda_(p) / (lambda_(p) - target);
-        if (a < alpha) {
+        // (a may round to 1 when lambda >> |target|: the constraint still blocks.)
+        const double a = std::min(1.0, lambda_(p) / (lambda_(p) - target));
+        if (blocking < 0 || a < alpha) {
           alpha = a;
           blocking = p;
         }
@@ -332,14 +353,19 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
     }
     if (blocking >= 0) {
       for (int p = 0; p < k_; ++p) {
-        const double target = -Sign(working_[static_cast<std::size_t>(p)].side) * mu_(p);
+        const QpSide side = working_[static_cast<std::size_t>(p)].side;
+        const double target = -Sign(side) * mu_(p);
         lambda_(p) += alpha * (target - lambda_(p));
+        if (side != QpSide::kEquality) lambda_(p) = std::max(lambda_(p), 0.0);
       }
       Remove(blocking);
       continue;
     }
-    for (int p = 0; p < k_; ++p)
-      lambda_(p) = -Sign(working_[static_cast<std::size_t>(p)].side) * mu_(p);
+    for (int p = 0; p < k_; ++p) {
+      const QpSide side = working_[static_cast<std::size_t>(p)].side;
+      lambda_(p) = -Sign(side) * mu_(p);
+      if (side != QpSide::kEquality) lambda_(p) = std::max(lambda_(p), 0.0);
+    }
 
     // The primal point of this working set and the constraint it violates most.
     // (Locals for the arrays: stores through u_ would otherwise make the compiler reload every
@@ -354,25 +380,30 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
       for (int c = 0; c < n; ++c)
         u[c] += mu * row[c];
     }
-    double worst = settings_.primal_tolerance;
+    double worst = 0.0;
     int j = -1;
     int violated_sign = 1;
     slack_.head(m).noalias() = rows_.topLeftCorner(m, n) * u_.head(n);
+    // Round-off of a computed a_i'x - b_i = m_i'u - (bound_i + m_i'v): both dot products.
+    const double noise = kRoundoff * n * (u_.head(n).norm() + v_.head(n).norm());
     const double* slack = slack_.data();
     const double* upper = upper_.data();
     const double* lower = lower_.data();
+    const double* norms = norms_.data();
     const int* position = position_.data();
+    const std::int64_t* ignored = ignored_.data();
     for (int i = 0; i < m; ++i) {
-      if (position[i] >= 0) continue;
+      if (position[i] >= 0 || ignored[i] == set_version_) continue;
       const double s = slack[i];
       const double above = s - upper[i];
       const double below = lower[i] - s;
-      if (above > worst) {
+      const double tolerance = settings_.primal_tolerance + noise * norms[i];
+      if (above > tolerance && above > worst) {
         worst = above;
         j = i;
         violated_sign = 1;
       }
-      if (below > worst) {
+      if (below > tolerance && below > worst) {
         worst = below;
         j = i;
         violated_sign = -1;
@@ -387,9 +418,12 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
           s += inv_i[k] * (u_(k) - v_(k));
         x_(i) = s;
       }
+      // y from the clamped lambda, so that an inequality's sign is exact.
       y_.head(m_).setZero();
-      for (int p = 0; p < k_; ++p)
-        y_(working_[static_cast<std::size_t>(p)].index) = -mu_(p);
+      for (int p = 0; p < k_; ++p) {
+        const QpActiveConstraint& c = working_[static_cast<std::size_t>(p)];
+        y_(c.index) = c.side == QpSide::kEquality ? -mu_(p) : Sign(c.side) * lambda_(p);
+      }
       objective_ = 0.5 * (u_.head(n_).squaredNorm() - v_.head(n_).squaredNorm());
       return QpExit::kOptimal;
     }
@@ -397,6 +431,7 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
     const QpSide side =
         bl(j) == bu(j) ? QpSide::kEquality : (violated_sign > 0 ? QpSide::kUpper : QpSide::kLower);
     double added_lambda = 0.0;
+    bool first_attempt = true;
     while (!TryAdd(j, side)) {
       // m_j depends on the working set's rows: move lambda along the null-space direction that
       // raises the dual (lambda_j grows at rate 1, the others by -side_p side_j w_p with
@@ -409,12 +444,36 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
         for (int q = 0; q < p; ++q)
           step_(q) -= row[q] * step_(p);
       }  // w = L^-T D^-1 L^-1 g
+      if (first_attempt) {
+        // m_j = M_W' w, so at this u (M_W u = b_W) its exact value is w' b_W: if that does not
+        // violate j, the violation seen was round-off. j sits out until the set changes.
+        first_attempt = false;
+        // The members hold only to the primal tolerance each, so that value is known to within
+        // primal_tolerance (1 + sum |w_p|), plus each shifted bound's round-off weighted by |w_p|.
+        double value = 0.0;
+        double weight = 1.0;
+        double spread = norms_(j);
+        for (int p = 0; p < k_; ++p) {
+          value += step_(p) * bound_w_(p);
+          weight += std::abs(step_(p));
+          spread += std::abs(step_(p)) * norms_(working_[static_cast<std::size_t>(p)].index);
+        }
+        const double bound = violated_sign > 0 ? upper_(j) : lower_(j);
+        if (violated_sign * (value - bound) <=
+            settings_.primal_tolerance * weight + noise * spread) {
+          ignored_[static_cast<std::size_t>(j)] = set_version_;
+          break;
+        }
+      }
+      double largest = 1.0;
+      for (int p = 0; p < k_; ++p)
+        largest = std::max(largest, std::abs(step_(p)));
       double t = kInf;
       int leaving = -1;
       for (int p = 0; p < k_; ++p) {
         const QpSide side_p = working_[static_cast<std::size_t>(p)].side;
         const double rate = -Sign(side_p) * violated_sign * step_(p);
-        if (side_p == QpSide::kEquality || !(rate < -settings_.dual_tolerance)) continue;
+        if (side_p == QpSide::kEquality || !(rate < -kNullSpaceTolerance * largest)) continue;
         const double tp = lambda_(p) / -rate;
         if (tp < t) {
           t = tp;
@@ -428,6 +487,7 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
       added_lambda += t;
       Remove(leaving);
     }
+    if (ignored_[static_cast<std::size_t>(j)] == set_version_) continue;
     // lambda of the new member in the stored convention (equalities: -mu, with mu = -side t).
     lambda_(k_ - 1) = side == QpSide::kEquality ? violated_sign * added_lambda : added_lambda;
   }

@@ -37,7 +37,8 @@ const char* ToString(QpExit exit);
 struct QpSettings {
   int max_iterations = 1000;
   // A constraint violated by more than this at the candidate optimum enters the working set
-  // (units of the constraint: a'x - b).
+  // (units of the constraint: a'x - b), plus the round-off bound 64 eps n |m_i| (|u| + |v|) of the
+  // computed value (docs/control.md).
   double primal_tolerance = 1e-9;
   // Multipliers below -dual_tolerance count as negative (the constraint leaves the working set).
   double dual_tolerance = 1e-12;
@@ -71,7 +72,8 @@ class QpSolver {
   // Solves with the set-up H and A. bl, bu have m entries (-inf / +inf for a missing side; bl ==
   // bu makes an equality). With warm_start the previous solve's working set is the starting
   // set, its factor kept when the bounds still fit it (members that do not belong are removed
-  // by the method); or SetWorkingSet's set, factored anew.
+  // by the method); or SetWorkingSet's set, factored anew. A cold solve discards a set given
+  // by SetWorkingSet.
   QpExit Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
                const Eigen::Ref<const Eigen::VectorXd>& bl,
                const Eigen::Ref<const Eigen::VectorXd>& bu, bool warm_start = false);
@@ -98,8 +100,8 @@ class QpSolver {
 
   bool Cholesky(const Eigen::Ref<const Eigen::MatrixXd>& H);
   // Appends constraint j on `side` to the working set if its row is independent of the set's.
-  // Returns false (and leaves the set as it is) when it is dependent; then l_ holds
-  // L^-1 M_W m_j scaled by D^-1, for the null-space direction.
+  // Returns false (and leaves the set as it is) when it is dependent; then work_ holds
+  // D^-1 L^-1 M_W m_j, for the null-space direction.
   bool TryAdd(int j, QpSide side);
   void Remove(int position);
   // mu = (M_W M_W')^-1 b_W for the working set's active bounds b_W.
@@ -129,6 +131,7 @@ class QpSolver {
   Eigen::MatrixXd chol_;    // R during Setup
   RowMatrix rows_;          // M: the least-distance constraint rows, m x n
   Eigen::VectorXd norms2_;  // |m_i|^2
+  Eigen::VectorXd norms_;   // |m_i|
   Eigen::VectorXd v_;       // R^-T f
   Eigen::VectorXd lower_;   // bl + M v
   Eigen::VectorXd upper_;   // bu + M v
@@ -137,6 +140,10 @@ class QpSolver {
   // inequalities (lambda = -side mu) and the equality-constrained solution mu.
   std::vector<QpActiveConstraint> working_;
   std::vector<int> position_;  // of constraint i in the working set, -1 if not in it
+  // A constraint whose violation proved round-off (its row depends on the set's and its exact
+  // value is within tolerance) sits out while set_version_ is unchanged.
+  std::vector<std::int64_t> ignored_;
+  std::int64_t set_version_ = 0;  // counts the working set's changes
   int k_ = 0;
   RowMatrix l_factor_;
   Eigen::VectorXd d_;
