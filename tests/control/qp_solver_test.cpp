@@ -376,6 +376,83 @@ TEST(QpSolver, WarmStartFindsTheSameOptimumInFewerIterations) {
   EXPECT_LT((warm.x() - cold.x()).lpNorm<Eigen::Infinity>(), 1e-9);
 }
 
+// Degenerate problems feasible by construction: integer data, rows that are multiples or sums of
+// earlier rows, redundant equalities, bounds touching a known feasible point, some H nearly
+// singular; each solved cold, then after perturbations of f and the bounds cold, warm and from
+// the cold solve's working set. Every solve must be optimal with small KKT residuals and the
+// three must agree. (This found the round-off cases docs/control.md describes.)
+TEST(QpSolver, DegenerateIntegerProblemsAreSolvedAlikeColdWarmAndFromAGivenSet) {
+  core::Rng rng(8);
+  const auto integer = [&rng](int lo, int hi) {
+    return lo + static_cast<int>(rng.Uniform() * (hi - lo + 1));
+  };
+  QpSolver cold(10, 40), warm(10, 40), given(10, 40);
+  int solves = 0;
+  for (int trial = 0; trial < 10000; ++trial) {
+    Qp qp;
+    const int n = integer(2, 10);
+    qp.ms = integer(0, n);
+    const int m = integer(qp.ms, 40);
+    MatrixXd q(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        q(i, j) = integer(-2, 2);
+    qp.H = q.transpose() * q + MatrixXd::Identity(n, n) * (trial % 3 == 0 ? 1e-2 : 1.0);
+    qp.A.resize(m - qp.ms, n);
+    for (int i = 0; i < m - qp.ms; ++i) {
+      const double u = rng.Uniform();
+      if (i > 0 && u < 0.4) {
+        qp.A.row(i) = qp.A.row(integer(0, i - 1)) * (u < 0.2 ? -2.0 : 1.0);
+      } else if (i > 1 && u < 0.6) {
+        qp.A.row(i) = qp.A.row(integer(0, i - 1)) + qp.A.row(integer(0, i - 1));
+      } else {
+        for (int j = 0; j < n; ++j)
+          qp.A(i, j) = integer(-1, 1);
+      }
+    }
+    VectorXd x0(n);
+    for (int i = 0; i < n; ++i)
+      x0(i) = integer(-1, 1);
+    const VectorXd c0 = qp.C() * x0;
+    qp.bl.resize(m);
+    qp.bu.resize(m);
+    for (int i = 0; i < m; ++i) {
+      const double u = rng.Uniform();
+      qp.bl(i) = u < 0.3 ? -kInf : c0(i) - (u < 0.6 ? 0.0 : integer(0, 2));
+      qp.bu(i) = u > 0.7 ? kInf : c0(i) + (u > 0.4 ? 0.0 : integer(0, 2));
+      if (u > 0.45 && u < 0.55) qp.bl(i) = qp.bu(i) = c0(i);
+    }
+    qp.f.resize(n);
+    for (int i = 0; i < n; ++i)
+      qp.f(i) = integer(-20, 20);
+    ASSERT_EQ(Solve(cold, qp), QpExit::kOptimal) << "trial " << trial;
+    ASSERT_EQ(Solve(warm, qp), QpExit::kOptimal);
+    ASSERT_EQ(given.Setup(qp.H, qp.A, qp.ms), QpExit::kOptimal);
+    for (int rep = 0; rep < 3; ++rep) {
+      for (int i = 0; i < n; ++i)
+        qp.f(i) += integer(-3, 3);
+      for (int i = 0; i < m; ++i) {  // loosen some bounds: x0 stays feasible
+        if (qp.bl(i) == qp.bu(i) || rng.Uniform() > 0.2) continue;
+        qp.bl(i) -= integer(0, 1);
+        qp.bu(i) += integer(0, 1);
+      }
+      ASSERT_EQ(cold.Solve(qp.f, qp.bl, qp.bu), QpExit::kOptimal) << trial << "/" << rep;
+      ASSERT_EQ(warm.Solve(qp.f, qp.bl, qp.bu, true), QpExit::kOptimal) << trial << "/" << rep;
+      given.SetWorkingSet(cold.working_set());
+      ASSERT_EQ(given.Solve(qp.f, qp.bl, qp.bu, true), QpExit::kOptimal) << trial << "/" << rep;
+      const double scale = 1.0 + cold.x().lpNorm<Eigen::Infinity>();
+      EXPECT_LT((warm.x() - cold.x()).lpNorm<Eigen::Infinity>(), 1e-8 * scale);
+      EXPECT_LT((given.x() - cold.x()).lpNorm<Eigen::Infinity>(), 1e-8 * scale);
+      const Kkt r = KktResiduals(qp, cold.x(), cold.y());
+      EXPECT_LE(r.stationarity, 1e-7) << trial;
+      EXPECT_LE(r.primal, 1e-8) << trial;
+      EXPECT_LE(r.dual_sign, 0.0) << trial;
+      solves += 3;
+    }
+  }
+  EXPECT_EQ(solves, 90000);
+}
+
 TEST(QpSolver, SetupAndSolveDoNotAllocate) {
   core::Rng rng(5);
   QpSolver solver(20, 40);

@@ -61,6 +61,19 @@ TEST(QpCli, MalformedFilesNameTheField) {
   EXPECT_THAT(missing.err, HasSubstr("/nonexistent.json"));
 }
 
+// Degenerate problems (integer data, dependent rows, redundant equalities) that a stress review
+// of the solver found reported infeasible although feasible (a known point satisfies every
+// bound exactly), before the round-off handling of docs/control.md.
+TEST(QpCli, DegenerateProblemsFoundByTheStressReviewAreOptimal) {
+  for (const char* name :
+       {"degenerate_807", "degenerate_1740", "degenerate_8448", "degenerate_18141"}) {
+    const std::string file = std::string(ACE_SOURCE_DIR) + "/tests/data/qp/" + name + ".json";
+    const ToolResult r = RunTool("qp solve " + file);
+    EXPECT_EQ(r.status, 0) << name << ": " << r.out << r.err;
+    EXPECT_THAT(r.out, HasSubstr("\"exit\":\"optimal\"")) << name;
+  }
+}
+
 TEST(QpCli, BenchReportsColdAndWarmMediansAndP99) {
   const std::string file = Write("bench.json", R"({"H": [[2, 0], [0, 2]], "f": [-4, -4], "ms": 2,
       "A": [[1, 1]], "bl": [null, null, null], "bu": [0.5, 0.5, 1]})");
