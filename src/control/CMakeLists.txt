@@ -1,1 +1,2 @@
-ace_add_module(control SOURCES qp_solver.cpp jerk_trajectory.cpp PUBLIC_DEPS Eigen3::Eigen)
+ace_add_module(control SOURCES qp_solver.cpp jerk_trajectory.cpp joint_constraints.cpp
+               PUBLIC_DEPS ace_robot Eigen3::Eigen)

@@ -1,1 +1,2 @@
-ace_add_tests(control SOURCES qp_solver_test.cpp jerk_trajectory_test.cpp DEPS ace_control ace_core ace_test_fixtures)
+ace_add_tests(control SOURCES qp_solver_test.cpp jerk_trajectory_test.cpp joint_constraints_test.cpp
+              DEPS ace_control ace_core ace_test_fixtures)
