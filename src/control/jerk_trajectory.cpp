@@ -50,12 +50,11 @@ JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period)
       rows_(r + 2, i) = 1.0;
     }
   }
-  hessian_ = Eigen::MatrixXd::Identity(T, T);  // sum of squared jerks, in x
   f_ = Eigen::VectorXd::Zero(T);
   jerks_ = Eigen::VectorXd::Zero(T);
   bl_ = Eigen::VectorXd::Zero(T + general);
   bu_ = Eigen::VectorXd::Zero(T + general);
-  solver_.Setup(hessian_, rows_, T);
+  solver_.Setup(Eigen::MatrixXd::Identity(T, T), rows_, T);  // sum of squared (scaled) jerks
 }
 
 QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, double qd_target,

@@ -16,17 +16,13 @@
 #include "ace/app/config.hpp"
 #include "ace/app/sim_stats.hpp"
 #include "ace/io/mcap_reader.hpp"
+#include "source_tree.hpp"
 
 namespace ace::app {
 namespace {
 
 std::vector<std::string> SourceTreePaths(std::vector<std::string> overrides = {}) {
-  const std::string source = ACE_SOURCE_DIR;
-  std::vector<std::string> all = {
-      "sim.robot.urdf=" + source + "/config/robot/ace.urdf",
-      "sim.robot.collision=" + source + "/config/robot/collision.yaml",
-      "sim.shots.synthetic_file=" + source + "/config/shots/synthetic.csv",
-      "sim.shots.human_file=" + source + "/config/shots/human.csv"};
+  std::vector<std::string> all = test::SourceTreeDataPaths();
   all.insert(all.end(), overrides.begin(), overrides.end());
   return all;
 }

@@ -380,7 +380,8 @@ TEST(QpSolver, WarmStartFindsTheSameOptimumInFewerIterations) {
 // earlier rows, redundant equalities, bounds touching a known feasible point, some H nearly
 // singular; each solved cold, then after perturbations of f and the bounds cold, warm and from
 // the cold solve's working set. Every solve must be optimal with small KKT residuals and the
-// three must agree. (This found the round-off cases docs/control.md describes.)
+// three must agree. (It does not find the round-off cases of docs/control.md: those came from a
+// review's stress program and are pinned by tests/data/qp/degenerate_*.json.)
 TEST(QpSolver, DegenerateIntegerProblemsAreSolvedAlikeColdWarmAndFromAGivenSet) {
   core::Rng rng(8);
   const auto integer = [&rng](int lo, int hi) {

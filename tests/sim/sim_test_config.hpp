@@ -13,6 +13,7 @@
 #include "ace/sim/episode.hpp"
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
+#include "source_tree.hpp"
 
 namespace ace::test {
 
@@ -27,12 +28,10 @@ struct SimTestConfig {
 
 // `overrides` are "key.path=value" assignments applied after the paths.
 inline SimTestConfig LoadSimTestConfig(const std::vector<std::string>& overrides = {}) {
-  const std::filesystem::path source(ACE_SOURCE_DIR);
-  core::ConfigDocument doc = core::ConfigDocument::FromFile(source / "config/default.yaml");
-  doc.Set("sim.robot.urdf=" + (source / "config/robot/ace.urdf").string());
-  doc.Set("sim.robot.collision=" + (source / "config/robot/collision.yaml").string());
-  doc.Set("sim.shots.synthetic_file=" + (source / "config/shots/synthetic.csv").string());
-  doc.Set("sim.shots.human_file=" + (source / "config/shots/human.csv").string());
+  core::ConfigDocument doc =
+      core::ConfigDocument::FromFile(std::filesystem::path(ACE_SOURCE_DIR) / "config/default.yaml");
+  for (const std::string& assignment : SourceTreeDataPaths())
+    doc.Set(assignment);
   for (const std::string& assignment : overrides)
     doc.Set(assignment);
   const core::ConfigNode root = doc.Root();

@@ -9,6 +9,7 @@
 
 #include "ace/physics/predictor.hpp"
 #include "ace/sim/shots.hpp"
+#include "source_tree.hpp"
 #include "tool_runner.hpp"
 
 namespace ace::test {
@@ -16,12 +17,10 @@ namespace {
 
 // The tool resolves data paths against the working directory; tests run elsewhere.
 std::string Datasets() {
-  const std::string shots = std::string(ACE_SOURCE_DIR) + "/config/shots/";
-  const std::string robot = std::string(ACE_SOURCE_DIR) + "/config/robot/";
-  return "--set sim.shots.synthetic_file=" + shots +
-         "synthetic.csv --set sim.shots.human_file=" + shots + "human.csv " +
-         "--set sim.robot.urdf=" + robot + "ace.urdf --set sim.robot.collision=" + robot +
-         "collision.yaml ";
+  std::string args;
+  for (const std::string& assignment : SourceTreeDataPaths())
+    args += "--set " + assignment + " ";
+  return args;
 }
 
 TEST(SimCli, ShotsAreValidCsvAndReproducible) {

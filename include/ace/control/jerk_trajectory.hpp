@@ -59,7 +59,6 @@ class JerkTrajectoryPlanner {
   // velocity (equalities), then for each sample before the last the position, h times the
   // velocity and h^2 times the acceleration; the jerks' own bounds are simple bounds on x.
   Eigen::MatrixXd rows_;
-  Eigen::MatrixXd hessian_;
   Eigen::VectorXd f_, bl_, bu_;
   Eigen::VectorXd jerks_;
 };
