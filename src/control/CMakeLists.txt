@@ -1,2 +1,3 @@
 ace_add_module(control SOURCES qp_solver.cpp jerk_trajectory.cpp joint_constraints.cpp
+               action_mapper.cpp step_planner.cpp collision_check.cpp
                PUBLIC_DEPS ace_robot Eigen3::Eigen)

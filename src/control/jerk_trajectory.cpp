@@ -2,7 +2,9 @@
 // docs/control.md.
 #include "ace/control/jerk_trajectory.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace ace::control {
@@ -30,20 +32,21 @@ QpSettings PlannerSettings() {
 JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period)
     : segments_(segments),
       period_(period),
-      solver_(segments, segments + 2 + 3 * (segments - 1), PlannerSettings()) {
+      solver_(segments, segments + 3 + 3 * (segments - 1), PlannerSettings()) {
   if (segments < 1 || !(period > 0.0)) {
     throw std::invalid_argument(
         "JerkTrajectoryPlanner: need at least one segment and a period > 0");
   }
   const int T = segments_;
-  const int general = 2 + 3 * (T - 1);
+  const int general = 3 + 3 * (T - 1);
   rows_ = Eigen::MatrixXd::Zero(general, T);
   for (int i = 0; i < T; ++i) {
     rows_(0, i) = PositionGain(T - i);
     rows_(1, i) = VelocityGain(T - i);
+    rows_(2, i) = 1.0;
   }
   for (int k = 1; k < T; ++k) {
-    const int r = 2 + 3 * (k - 1);
+    const int r = 3 + 3 * (k - 1);
     for (int i = 0; i < k; ++i) {
       rows_(r, i) = PositionGain(k - i);
       rows_(r + 1, i) = VelocityGain(k - i);
@@ -60,13 +63,20 @@ JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period)
 QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, double qd_target,
                                    const JointTrajectoryLimits& limits, std::span<JointSample> out,
                                    bool warm_start) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  return Plan(start, q_target, qd_target, Interval{-kInf, kInf}, limits, out, warm_start);
+}
+
+QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, double qd_target,
+                                   Interval qdd_target, const JointTrajectoryLimits& limits,
+                                   std::span<JointSample> out, bool warm_start) {
   const int T = segments_;
   const double h = period_;
   if (static_cast<int>(out.size()) != T) return QpExit::kInvalidInput;
   // The last sample's position and velocity are the equalities: a target outside the limits is
   // infeasible as such (and would otherwise meet the limit rows the equalities replace).
   if (q_target < limits.position_min || q_target > limits.position_max ||
-      std::abs(qd_target) > limits.velocity) {
+      std::abs(qd_target) > limits.velocity || qdd_target.empty()) {
     return QpExit::kInfeasible;
   }
   const double h2 = h * h;
@@ -81,8 +91,10 @@ QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, do
   const double t_end = T * h;
   bl_(T) = bu_(T) = q_target - free_q(t_end);
   bl_(T + 1) = bu_(T + 1) = h * (qd_target - free_qd(t_end));
+  bl_(T + 2) = h2 * (std::max(qdd_target.lo, -limits.acceleration) - start.qdd);
+  bu_(T + 2) = h2 * (std::min(qdd_target.hi, limits.acceleration) - start.qdd);
   for (int k = 1; k < T; ++k) {
-    const int r = T + 2 + 3 * (k - 1);
+    const int r = T + 3 + 3 * (k - 1);
     const double t = k * h;
     bl_(r) = limits.position_min - free_q(t);
     bu_(r) = limits.position_max - free_q(t);

@@ -463,6 +463,102 @@ void CollisionModel::LinkPoses(const JointVector& q, std::vector<Eigen::Isometry
   }
 }
 
+double CollisionModel::Reach(std::size_t i, const PlacedShape& shape, std::span<const double> lower,
+                             std::span<const double> upper) const {
+  // The largest distance(T p) over the shape's points, for a rigid transform T and a convex
+  // distance (to a point or a line): attained at a capsule's end (plus its radius) or a corner.
+  const CollisionShape& local = shape.local;
+  const auto farthest = [&](const Eigen::Isometry3d& t, const auto& distance) {
+    if (local.kind == CollisionShape::Kind::kCapsule) {
+      return std::max(distance(t * local.capsule.a), distance(t * local.capsule.b)) +
+             local.capsule.radius;
+    }
+    double reach = 0.0;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Eigen::Vector3d sign((corner & 1) ? 1.0 : -1.0, (corner & 2) ? 1.0 : -1.0,
+                                 (corner & 4) ? 1.0 : -1.0);
+      reach = std::max(
+          reach, distance(t * (local.box.centre +
+                               local.box.rotation * sign.cwiseProduct(local.box.half_extents))));
+    }
+    return reach;
+  };
+  // Joint i's child frame, whose axis passes through its origin, to the next movable joint's
+  // child frame (or the shape's link): fixed joints only, so exactly known.
+  const Eigen::Vector3d axis = joints_[i].axis;
+  const auto from_axis = [&](const Eigen::Vector3d& p) { return (p - p.dot(axis) * axis).norm(); };
+  const auto from_origin = [](const Eigen::Vector3d& p) { return p.norm(); };
+  Eigen::Isometry3d chain = Eigen::Isometry3d::Identity();
+  std::size_t m = i + 1;
+  for (; m < shape.link && joints_[m].type == Joint::Type::kFixed; ++m)
+    chain = chain * joints_[m].origin;
+  if (m == shape.link) return farthest(chain, from_axis);  // rigid in joint i's frame: exact
+  // Otherwise by the triangle inequality over the movable joints between: from the axis to the
+  // next movable joint's origin, each such joint's offset to the next (exact through the fixed
+  // joints between; a prismatic one at its largest extension), and the farthest point of the
+  // shape from the last one's origin (exact: rotations about that origin keep distances).
+  double reach = from_axis(chain * joints_[m].origin.translation());
+  for (;;) {
+    const Joint& movable = joints_[m];
+    if (movable.type == Joint::Type::kPrismatic) {
+      reach += std::max(std::abs(lower[movable.q_index]), std::abs(upper[movable.q_index]));
+    }
+    chain = Eigen::Isometry3d::Identity();  // from this movable joint's child frame on
+    std::size_t next = m + 1;
+    for (; next < shape.link && joints_[next].type == Joint::Type::kFixed; ++next) {
+      chain = chain * joints_[next].origin;
+    }
+    if (next == shape.link) return reach + farthest(chain, from_origin);
+    reach += (chain * joints_[next].origin.translation()).norm();
+    m = next;
+  }
+}
+
+std::vector<double> CollisionModel::PairLeverArms(std::span<const double> lower,
+                                                  std::span<const double> upper) const {
+  if (lower.size() != joint_count_ || upper.size() != joint_count_) {
+    throw std::invalid_argument("CollisionModel::PairLeverArms: one range per joint expected");
+  }
+  std::vector<double> arms(pairs_.size() * joint_count_, 0.0);
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    const PlacedShape& a = shapes_[pairs_[p].a];
+    const PlacedShape& b = shapes_[pairs_[p].b];
+    // The shape that moves relative to the other, and from which chain joint on: for a self pair
+    // the farther one, by the joints after the nearer one's link; for an environment pair the
+    // robot shape, by every joint.
+    const bool self = b.on_robot;
+    const PlacedShape& moved = self && b.link > a.link ? b : a;
+    const std::size_t first = self ? std::min(a.link, b.link) : 0;
+    for (std::size_t i = first; i < moved.link; ++i) {
+      const Joint& j = joints_[i];
+      if (j.type == Joint::Type::kFixed) continue;
+      arms[p * joint_count_ + j.q_index] =
+          j.type == Joint::Type::kPrismatic ? 1.0 : Reach(i, moved, lower, upper);
+    }
+  }
+  return arms;
+}
+
+void CollisionModel::PairDistances(const JointVector& q, std::span<double> out) const {
+  if (out.size() != pairs_.size()) {
+    throw std::invalid_argument("CollisionModel::PairDistances: one value per pair expected");
+  }
+  PoseShapes(q);
+  for (std::size_t p = 0; p < pairs_.size(); ++p)
+    out[p] = PairDistance(pairs_[p]).distance;
+}
+
+void CollisionModel::PairDistances(const JointVector& q, std::span<const std::uint8_t> evaluate,
+                                   std::span<double> out) const {
+  if (out.size() != pairs_.size() || evaluate.size() != pairs_.size()) {
+    throw std::invalid_argument("CollisionModel::PairDistances: one value per pair expected");
+  }
+  PoseShapes(q);
+  for (std::size_t p = 0; p < pairs_.size(); ++p) {
+    if (evaluate[p] != 0) out[p] = PairDistance(pairs_[p]).distance;
+  }
+}
+
 void CollisionModel::PoseShapes(const JointVector& q) const {
   LinkPoses(q, link_poses_);
   for (PlacedShape& shape : shapes_) {

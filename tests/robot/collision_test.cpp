@@ -349,6 +349,52 @@ TEST_F(CollisionModelTest, QueriesDoNotAllocate) {
   EXPECT_TRUE(std::isfinite(sum));
 }
 
+// What the controller's collision check relies on: a joint moved by dq changes each separated
+// pair's distance by at most r_pj |dq|; the rails do not change self distances.
+TEST_F(CollisionModelTest, PairLeverArmsBoundHowFastEachDistanceChanges) {
+  const RobotKinematics kinematics(kUrdf);
+  std::vector<double> lower, upper;
+  for (const ModelJointLimit& limit : kinematics.model_limits()) {
+    lower.push_back(limit.lower);
+    upper.push_back(limit.upper);
+  }
+  const std::size_t pairs = model_.pair_count();
+  const std::vector<double> arms = model_.PairLeverArms(lower, upper);
+  ASSERT_EQ(arms.size(), pairs * 8);
+  std::vector<double> before(pairs), after(pairs);
+  std::mt19937 rng(8);
+  int checked = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    JointVector q(8);
+    for (std::size_t i = 0; i < 8; ++i) {
+      q[static_cast<Eigen::Index>(i)] =
+          std::uniform_real_distribution<double>(lower[i], upper[i])(rng);
+    }
+    const auto j = static_cast<std::size_t>(trial % 8);
+    const double dq = std::uniform_real_distribution<double>(-0.05, 0.05)(rng);
+    JointVector moved = q;
+    const auto ji = static_cast<Eigen::Index>(j);
+    moved[ji] = std::clamp(q[ji] + dq, lower[j], upper[j]);
+    model_.PairDistances(q, before);
+    model_.PairDistances(moved, after);
+    for (std::size_t p = 0; p < pairs; ++p) {
+      if (before[p] <= 0.0 || after[p] <= 0.0) continue;
+      ASSERT_LE(std::abs(after[p] - before[p]),
+                arms[p * 8 + j] * std::abs(moved[ji] - q[ji]) + 1e-12)
+          << "trial " << trial << " pair " << p << " joint " << j;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 50000);
+  // Some pairs are moved by every joint (the racket against the floor), some self pairs by the
+  // wrist joints only.
+  int wrist_only = 0;
+  for (std::size_t p = 0; p < pairs; ++p) {
+    if (arms[p * 8 + 0] == 0.0 && arms[p * 8 + 2] == 0.0 && arms[p * 8 + 7] > 0.0) ++wrist_only;
+  }
+  EXPECT_GT(wrist_only, 0);
+}
+
 TEST_F(CollisionModelTest, WrongJointCountIsInvalidArgument) {
   EXPECT_THROW(model_.MinimumDistance(JointVector::Zero(7)), std::invalid_argument);
 }

@@ -14,6 +14,7 @@
 #include "json_input.hpp"
 #include "log_command.hpp"
 #include "physics_command.hpp"
+#include "plan_command.hpp"
 #include "qp_command.hpp"
 #include "sim_command.hpp"
 
@@ -110,6 +111,9 @@ int main(int argc, char** argv) {
   qp_bench->add_option("--repeat", qp_repeat, "solves of each kind")
       ->check(CLI::Range(1, 10000000));
 
+  CLI::App* plan = cli.add_subcommand(
+      "plan", "one policy step: JSON joint states and action on stdin, 1 kHz setpoints out");
+
   CLI::App* demo = cli.add_subcommand("demo", "predicted rally written to an MCAP log");
   std::string demo_output;
   demo->add_option("--output", demo_output, "log file (default: demo.output)")
@@ -149,6 +153,7 @@ int main(int argc, char** argv) {
     }
     if (*qp_solve) return tool::RunQpSolve(qp_file, std::cout);
     if (*qp_bench) return tool::RunQpBench(qp_file, qp_repeat, std::cout);
+    if (*plan) return tool::RunPlan(resolved, std::cin, std::cout);
     if (*run) return tool::RunSimRun(resolved, run_shots, run_robot, run_out, std::cout);
     if (*stats) return tool::RunSimStats(stats_file, std::cout);
     if (*demo) {

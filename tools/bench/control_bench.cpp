@@ -2,7 +2,10 @@
 // reports (n = 20 variables, m = 40 general constraints): cold (Setup, the Cholesky factor and
 // the least-distance rows, plus Solve from an empty working set) and warm (Solve of a nearby
 // problem from the previous working set, the matrices kept). 64 problems, cycled; all feasible.
+#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -10,7 +13,10 @@
 
 #include "ace/control/jerk_trajectory.hpp"
 #include "ace/control/qp_solver.hpp"
+#include "ace/control/step_planner.hpp"
 #include "ace/core/random.hpp"
+#include "ace/robot/collision.hpp"
+#include "bench_config.hpp"
 
 namespace {
 
@@ -96,10 +102,11 @@ void BM_QpRandomDenseWarm(benchmark::State& state) {
 }
 BENCHMARK(BM_QpRandomDenseWarm);
 
-// One joint's 32 ms jerk QP (32 jerks, 32 jerk bounds, 2 terminal equalities, 93 limit rows)
-// along a chain of plans: each starts from the previous plan's terminal state and aims at the
-// next point of a target moving like 0.5 sin(w t) (within the default shoulder's limits), as
-// the policy's mapped actions would move. Warm: from the previous plan's working set.
+// One joint's 32 ms jerk QP (32 jerks, 32 jerk bounds, 2 terminal equalities, the terminal
+// acceleration row, 93 limit rows) along a chain of plans: each starts from the previous plan's
+// terminal state and aims at the next point of a target moving like 0.5 sin(w t) (within the
+// default shoulder's limits), as the policy's mapped actions would move. Warm: from the previous
+// plan's working set.
 void RunJerkPlans(benchmark::State& state, bool warm) {
   ace::control::JerkTrajectoryPlanner planner(32, 0.001);
   const ace::control::JointTrajectoryLimits limits{-2.0, 2.0, 4.5, 40.0, 2000.0};
@@ -133,5 +140,118 @@ void BM_QpJerkPlanCold(benchmark::State& state) {
   RunJerkPlans(state, false);
 }
 BENCHMARK(BM_QpJerkPlanCold);
+
+// The per-step control work of the policy thread for the configured robot (eight joints by
+// default): map the action, solve each joint's jerk QP, check every setpoint. The braking (the
+// plan's safe stop) is the braking law from the terminal state and costs nothing until it is
+// sampled. Plans are chained as the controller runs them, from the previous plan's terminal
+// state, over 100-step runs from rest at mid-range. Jumping actions: half of the runs push every
+// joint with actions at +-1, the others draw them uniformly, independently at every step.
+// Smooth actions: a random walk in the box (steps of 0.05 per component, reflected at +-1).
+// Besides the mean, the counters give the median and 99th percentile of the steps' own wall
+// times (steady_clock around each step).
+void RunControlSteps(benchmark::State& state, bool smooth, bool warm, bool collision = false) {
+  using ace::control::JointSample;
+  const auto& config = ace::bench::BenchmarkConfig();
+  const std::string source = ACE_SOURCE_DIR;
+  const ace::robot::CollisionModel model(source + "/config/robot/ace.urdf",
+                                         source + "/config/robot/collision.yaml");
+  ace::control::StepPlanner planner =
+      collision ? ace::control::StepPlanner(config.joint_limits, 32, 0.001, model, 0.005)
+                : ace::control::StepPlanner(config.joint_limits, 32, 0.001);
+  const int n = planner.joints();
+  const auto width = static_cast<std::size_t>(2 * n);
+  ace::core::Rng rng(2026);
+  std::vector<double> actions(width * 10000);
+  for (std::size_t i = 0; i < actions.size(); ++i) {
+    if (smooth) {
+      const double previous = i >= width ? actions[i - width] : 0.0;
+      double a = previous + rng.Uniform(-0.05, 0.05);
+      if (a > 1.0) a = 2.0 - a;
+      if (a < -1.0) a = -2.0 - a;
+      actions[i] = a;
+    } else {
+      const bool extreme = (i / (width * 100)) % 2 == 0;
+      actions[i] = extreme ? (rng.Bernoulli(0.5) ? 1.0 : -1.0) : rng.Uniform(-1.0, 1.0);
+    }
+  }
+  std::vector<JointSample> start(static_cast<std::size_t>(n));
+  std::vector<double> micros;
+  micros.reserve(1 << 20);
+  std::int64_t step = 0, failures = 0, qp_iterations = 0, queries = 0;
+  bool restart = true;
+  for (auto _ : state) {
+    if (restart || step % 100 == 0) {
+      // At rest at mid-range, or with the collision check at the ready pose.
+      for (int j = 0; j < n; ++j) {
+        const auto& l = planner.mapper(j).limits();
+        const auto ju = static_cast<std::size_t>(j);
+        start[ju] = {
+            collision ? config.world.robot.ready[ju] : 0.5 * (l.position_min + l.position_max), 0.0,
+            0.0};
+      }
+      restart = false;
+    }
+    const std::span<const double> action(
+        actions.data() + width * static_cast<std::size_t>(step % 10000), width);
+    const auto begin = std::chrono::steady_clock::now();
+    const ace::control::StepStatus status = planner.Plan(start, action, warm);
+    const auto end = std::chrono::steady_clock::now();
+    if (micros.size() < micros.capacity()) {
+      micros.push_back(std::chrono::duration<double, std::micro>(end - begin).count());
+    }
+    qp_iterations += planner.qp_iterations();
+    queries += planner.collision_check().queries;
+    if (status == ace::control::StepStatus::kOk) {
+      std::copy(planner.terminal().begin(), planner.terminal().end(), start.begin());
+    } else {
+      ++failures;  // with the collision check: a refused plan; the robot would brake
+      restart = true;
+    }
+    ++step;
+  }
+  std::sort(micros.begin(), micros.end());
+  if (!micros.empty()) {
+    state.counters["p50_us"] = micros[micros.size() / 2];
+    state.counters["p99_us"] = micros[micros.size() * 99 / 100];
+  }
+  state.counters["failures"] = static_cast<double>(failures);
+  state.counters["qp_iterations"] =
+      static_cast<double>(qp_iterations) / static_cast<double>(state.iterations());
+  state.counters["collision_queries"] =
+      static_cast<double>(queries) / static_cast<double>(state.iterations());
+}
+
+void BM_ControlStepJumpingCold(benchmark::State& state) {
+  RunControlSteps(state, false, false);
+}
+BENCHMARK(BM_ControlStepJumpingCold);
+
+void BM_ControlStepJumpingWarm(benchmark::State& state) {
+  RunControlSteps(state, false, true);
+}
+BENCHMARK(BM_ControlStepJumpingWarm);
+
+void BM_ControlStepSmoothCold(benchmark::State& state) {
+  RunControlSteps(state, true, false);
+}
+BENCHMARK(BM_ControlStepSmoothCold);
+
+void BM_ControlStepSmoothWarm(benchmark::State& state) {
+  RunControlSteps(state, true, true);
+}
+BENCHMARK(BM_ControlStepSmoothWarm);
+
+// With the collision check of every plan and its braking (margin 5 mm), from the ready pose;
+// a refused plan restarts the run there (failures counts them).
+void BM_ControlStepJumpingColdCollision(benchmark::State& state) {
+  RunControlSteps(state, false, false, true);
+}
+BENCHMARK(BM_ControlStepJumpingColdCollision);
+
+void BM_ControlStepSmoothColdCollision(benchmark::State& state) {
+  RunControlSteps(state, true, false, true);
+}
+BENCHMARK(BM_ControlStepSmoothColdCollision);
 
 }  // namespace

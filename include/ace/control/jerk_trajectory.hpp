@@ -9,6 +9,7 @@
 
 #include <span>
 
+#include "ace/control/joint_constraints.hpp"
 #include "ace/control/qp_solver.hpp"
 
 namespace ace::control {
@@ -43,6 +44,11 @@ class JerkTrajectoryPlanner {
   QpExit Plan(const JointSample& start, double q_target, double qd_target,
               const JointTrajectoryLimits& limits, std::span<JointSample> out,
               bool warm_start = true);
+  // The same with the terminal acceleration kept in `qdd_target` (the feasible-action mapper's
+  // safe-set interval at the target; see action_mapper.hpp).
+  QpExit Plan(const JointSample& start, double q_target, double qd_target, Interval qdd_target,
+              const JointTrajectoryLimits& limits, std::span<JointSample> out,
+              bool warm_start = true);
 
   int segments() const { return segments_; }
   double period() const { return period_; }
@@ -56,7 +62,8 @@ class JerkTrajectoryPlanner {
   double period_;
   QpSolver solver_;
   // Constraint rows in the scaled jerks x = h^3 j: the terminal position and h times the terminal
-  // velocity (equalities), then for each sample before the last the position, h times the
+  // velocity (equalities), h^2 times the terminal acceleration (an interval, free by default),
+  // then for each sample before the last the position, h times the
   // velocity and h^2 times the acceleration; the jerks' own bounds are simple bounds on x.
   Eigen::MatrixXd rows_;
   Eigen::VectorXd f_, bl_, bu_;

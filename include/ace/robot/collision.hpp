@@ -9,7 +9,9 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -126,6 +128,25 @@ class CollisionModel {
   void LinkPoses(const JointVector& q, std::vector<Eigen::Isometry3d>& out) const;
   const std::vector<std::string>& link_names() const { return link_names_; }
 
+  // For each checked pair p and movable joint j (row-major, pair_count() x joint_count()), a
+  // bound r_pj on how fast the pair's distance changes per unit of that joint's motion, over
+  // every configuration with the joints in [lower, upper] (joint order), so that
+  // |d_p(q + dq) - d_p(q)| <= sum_j r_pj |dq_j| for separated pairs. Only the joints between a
+  // self pair's two links move one relative to the other (the rails move both alike); for a
+  // robot-environment pair, every joint before the robot shape's link. r_pj is 1 for a
+  // prismatic joint, and for a revolute one the largest distance from its axis' origin to a
+  // point of the moved shape, by the triangle inequality along the chain (prismatic joints
+  // between at their largest extension).
+  std::vector<double> PairLeverArms(std::span<const double> lower,
+                                    std::span<const double> upper) const;
+  // Every checked pair's distance (signed, as MinimumDistance), in pair order, into `out`
+  // (pair_count() values).
+  void PairDistances(const JointVector& q, std::span<double> out) const;
+  // The same for the pairs p with evaluate[p] != 0 only; the others' entries are left as they
+  // are (forward kinematics is done once either way).
+  void PairDistances(const JointVector& q, std::span<const std::uint8_t> evaluate,
+                     std::span<double> out) const;
+
   // The closest pair over all checked pairs.
   CollisionDistance MinimumDistance(const JointVector& q) const;
   // True if some checked pair is closer than `margin` [m] (0: touching or penetrating). Stops
@@ -153,6 +174,10 @@ class CollisionModel {
 
   void PoseShapes(const JointVector& q) const;
   ShapeDistance PairDistance(const Pair& pair) const;
+  // The largest distance from the child frame of chain joint i to a point of `shape` (on a link
+  // after it), over the configurations within the ranges.
+  double Reach(std::size_t i, const PlacedShape& shape, std::span<const double> lower,
+               std::span<const double> upper) const;
 
   std::size_t joint_count_ = 0;
   std::vector<std::string> link_names_;

@@ -1,0 +1,108 @@
+// One policy step of the controller for all joints (issue 6): the action becomes each joint's
+// mapped target (action_mapper.hpp), the jerk-minimising QP turns it into the 1 kHz setpoints of
+// the horizon (jerk_trajectory.hpp), and every setpoint is checked against the limits before the
+// plan is accepted. The braking trajectory from the plan's terminal state is the plan's safe
+// stop: each joint's braking law, which S guarantees to be within the limits, sampled on demand.
+//
+// Action layout: a = (a_q for every joint, then a_qd for every joint), joint order, each in
+// [-1, 1]. Not thread-safe (the planners' warm starts); one StepPlanner per policy thread.
+#pragma once
+
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "ace/control/action_mapper.hpp"
+#include "ace/control/collision_check.hpp"
+#include "ace/control/jerk_trajectory.hpp"
+#include "ace/robot/collision.hpp"
+#include "ace/robot/joint_limits.hpp"
+
+namespace ace::control {
+
+// The paper's horizon: actions are targets 32 command periods (32 ms at 1 kHz) ahead.
+inline constexpr int kPolicyHorizonSegments = 32;
+
+enum class StepStatus : int {
+  kOk = 0,
+  kInvalidAction = 1,   // wrong size, or a component outside [-1, 1] or not a number
+  kOutsideSafeSet = 2,  // a joint's start state is outside its safe set S
+  kQpFailed = 3,        // a joint's QP did not return an optimum (a bug: F is reachable)
+  kLimitViolation = 4,  // a setpoint outside the limits (a bug: the QP keeps them)
+  kCollision = 5,       // the plan or its braking comes closer than the margin, or too close to
+                        // certify its motion (collision_check() says where)
+};
+const char* ToString(StepStatus status);
+
+class StepPlanner {
+ public:
+  // The horizon is `segments` periods of `period` seconds (32 x 1 ms in the paper). Without a
+  // collision model no collision check is made.
+  StepPlanner(const robot::JointLimits& limits, int segments, double period);
+  // With the collision check of every plan and its braking: `model` (borrowed; it must outlive
+  // the planner) in the limits' joint order, `margin` [m] the clearance every configuration of
+  // the path must keep.
+  StepPlanner(const robot::JointLimits& limits, int segments, double period,
+              const robot::CollisionModel& model, double margin);
+
+  int joints() const { return static_cast<int>(mappers_.size()); }
+  int segments() const { return segments_; }
+  double period() const { return period_; }
+  const JointActionMapper& mapper(int joint) const {
+    return mappers_[static_cast<std::size_t>(joint)];
+  }
+
+  // Plans the horizon from `start` (one state per joint, each in its safe set). On kOk,
+  // setpoint() holds the T samples of every joint and targets() the mapped targets; otherwise
+  // neither is changed and the caller keeps executing the previous plan's braking. With
+  // warm_start each joint's QP starts from its previous working set, which pays when actions
+  // change little from step to step and costs when they jump (docs/performance.md). Does not
+  // allocate.
+  StepStatus Plan(std::span<const JointSample> start, std::span<const double> action,
+                  bool warm_start = false);
+
+  // Sample k (1..T) of joint j of the last accepted plan.
+  const JointSample& setpoint(int k, int joint) const {
+    return setpoints_[static_cast<std::size_t>((k - 1) * joints() + joint)];
+  }
+  std::span<const JointSample> terminal() const { return terminal_; }
+  std::span<const MappedTarget> targets() const { return targets_; }
+  // The QP iterations of the last Plan(), all joints together (a diagnostic).
+  int qp_iterations() const { return qp_iterations_; }
+  // The collision check of the last Plan() that got that far (verdict kClear and no queries
+  // without a collision model).
+  const CollisionCheckResult& collision_check() const { return collision_check_; }
+  // The braking checked with each plan: kBrakingHorizons horizons after its end in knots, the
+  // first kFineBrakingHorizons a period apart (where it is fast), the others kCoarseKnotPeriods
+  // apart; what follows is bounded as a whole by the braking's excursion.
+  static constexpr int kBrakingHorizons = 16;
+  static constexpr int kFineBrakingHorizons = 4;
+  static constexpr int kCoarseKnotPeriods = 8;
+  int path_knots() const;
+  // The braking of joint j from the last plan's terminal state, `out.size()` samples after it;
+  // true when it has come to rest within them.
+  bool Braking(int joint, std::span<JointSample> out) const;
+
+ private:
+  int segments_;
+  double period_;
+  std::vector<JointActionMapper> mappers_;
+  std::vector<JerkTrajectoryPlanner> planners_;
+  std::vector<JointSample> setpoints_;  // T x N, sample-major
+  std::vector<JointSample> scratch_;    // one joint's T samples
+  std::vector<JointSample> terminal_;
+  std::vector<MappedTarget> targets_;
+  std::vector<MappedTarget> pending_targets_;
+  std::vector<JointSample> pending_;  // T x N of the plan being made
+  int qp_iterations_ = 0;
+  // The collision check: the path (start, T samples, then the braking at knots) as knot-major
+  // positions and excursion bounds.
+  bool CheckCollisions(std::span<const JointSample> start);
+  std::unique_ptr<PathCollisionChecker> checker_;
+  std::vector<double> path_positions_;
+  std::vector<double> path_excursions_;
+  std::vector<JointSample> braking_state_;
+  CollisionCheckResult collision_check_;
+};
+
+}  // namespace ace::control

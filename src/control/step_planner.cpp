@@ -1,0 +1,176 @@
+// One policy step for all joints: map, plan, check.
+#include "ace/control/step_planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace ace::control {
+namespace {
+
+// Setpoints may exceed a limit by the QP's round-off: 1e-12 in the scaled jerks is 1e-12 m or
+// rad, 1e-9 per second and 1e-6 per second squared at 1 ms (jerk_trajectory.cpp), far below
+// this fraction of any limit.
+constexpr double kLimitTolerance = 1e-6;
+
+bool WithinLimits(const robot::JointLimit& l, const JointSample& s, const JointSample& previous,
+                  double period) {
+  const double range = l.position_max - l.position_min;
+  return s.q >= l.position_min - kLimitTolerance * range &&
+         s.q <= l.position_max + kLimitTolerance * range &&
+         std::abs(s.qd) <= l.velocity * (1.0 + kLimitTolerance) &&
+         std::abs(s.qdd) <= l.acceleration * (1.0 + kLimitTolerance) &&
+         std::abs(s.qdd - previous.qdd) <= l.jerk * period * (1.0 + kLimitTolerance);
+}
+
+}  // namespace
+
+const char* ToString(StepStatus status) {
+  switch (status) {
+    case StepStatus::kOk:
+      return "ok";
+    case StepStatus::kInvalidAction:
+      return "invalid_action";
+    case StepStatus::kOutsideSafeSet:
+      return "outside_safe_set";
+    case StepStatus::kQpFailed:
+      return "qp_failed";
+    case StepStatus::kLimitViolation:
+      return "limit_violation";
+    case StepStatus::kCollision:
+      return "collision";
+  }
+  return "unknown";
+}
+
+StepPlanner::StepPlanner(const robot::JointLimits& limits, int segments, double period,
+                         const robot::CollisionModel& model, double margin)
+    : StepPlanner(limits, segments, period) {
+  if (segments % kCoarseKnotPeriods != 0) {
+    throw std::invalid_argument("StepPlanner: the horizon must be a multiple of the braking knots");
+  }
+  std::vector<double> lower, upper;
+  for (const auto& joint : limits.joints) {
+    lower.push_back(joint.position_min);
+    upper.push_back(joint.position_max);
+  }
+  checker_ = std::make_unique<PathCollisionChecker>(model, lower, upper, margin);
+  const auto knots = static_cast<std::size_t>(path_knots());
+  path_positions_.resize(knots * limits.joints.size());
+  path_excursions_.resize(knots * limits.joints.size());
+  braking_state_.resize(limits.joints.size());
+}
+
+StepPlanner::StepPlanner(const robot::JointLimits& limits, int segments, double period)
+    : segments_(segments), period_(period) {
+  for (const auto& joint : limits.joints) {
+    mappers_.emplace_back(joint, segments, period);
+    planners_.emplace_back(segments, period);
+  }
+  const std::size_t n = limits.joints.size();
+  setpoints_.resize(static_cast<std::size_t>(segments) * n);
+  pending_.resize(setpoints_.size());
+  scratch_.resize(static_cast<std::size_t>(segments));
+  terminal_.resize(n);
+  targets_.resize(n);
+  pending_targets_.resize(n);
+}
+
+StepStatus StepPlanner::Plan(std::span<const JointSample> start, std::span<const double> action,
+                             bool warm_start) {
+  const int n = joints();
+  if (static_cast<int>(start.size()) != n || static_cast<int>(action.size()) != 2 * n) {
+    return StepStatus::kInvalidAction;
+  }
+  for (const double a : action) {
+    if (!(std::abs(a) <= 1.0)) return StepStatus::kInvalidAction;
+  }
+  qp_iterations_ = 0;
+  for (int j = 0; j < n; ++j) {
+    const auto ju = static_cast<std::size_t>(j);
+    const JointActionMapper& mapper = mappers_[ju];
+    MappedTarget& target = pending_targets_[ju];
+    const MapStatus mapped =
+        mapper.Map(start[ju], action[ju], action[ju + static_cast<std::size_t>(n)], target);
+    if (mapped != MapStatus::kOk) return StepStatus::kOutsideSafeSet;
+    const QpExit exit = planners_[ju].Plan(start[ju], target.q, target.qd, target.qdd,
+                                           mapper.trajectory_limits(), scratch_, warm_start);
+    qp_iterations_ += planners_[ju].solver().iterations();
+    if (exit != QpExit::kOptimal) return StepStatus::kQpFailed;
+    // The safety check of every setpoint before the plan can be accepted.
+    JointSample previous = start[ju];
+    for (int k = 0; k < segments_; ++k) {
+      const JointSample& s = scratch_[static_cast<std::size_t>(k)];
+      if (!WithinLimits(mapper.limits(), s, previous, period_)) return StepStatus::kLimitViolation;
+      previous = s;
+      pending_[static_cast<std::size_t>(k * n + j)] = s;
+    }
+  }
+  collision_check_ = {};
+  if (checker_ && !CheckCollisions(start)) return StepStatus::kCollision;
+  std::copy(pending_.begin(), pending_.end(), setpoints_.begin());
+  std::copy(pending_targets_.begin(), pending_targets_.end(), targets_.begin());
+  for (int j = 0; j < n; ++j)
+    terminal_[static_cast<std::size_t>(j)] = setpoint(segments_, j);
+  return StepStatus::kOk;
+}
+
+bool StepPlanner::CheckCollisions(std::span<const JointSample> start) {
+  const int n = joints();
+  const double h = period_;
+  // How far joint j strays from state s over dt under a jerk of at most |jerk|.
+  const auto excursion = [](const JointSample& s, double jerk, double dt) {
+    return std::abs(s.qd) * dt + 0.5 * std::abs(s.qdd) * dt * dt +
+           std::abs(jerk) * dt * dt * dt / 6.0;
+  };
+  const auto put = [&](int knot, int j, double q, double stray) {
+    const auto i = static_cast<std::size_t>(knot * n + j);
+    path_positions_[i] = q;
+    path_excursions_[i] = stray;
+  };
+  // The start and the plan's samples, 1 ms apart (the jerk of the stretch from sample k is the
+  // difference of the accelerations).
+  for (int j = 0; j < n; ++j) {
+    const double jerk_limit = mappers_[static_cast<std::size_t>(j)].limits().jerk;
+    for (int k = 0; k <= segments_; ++k) {
+      const JointSample& s = k == 0 ? start[static_cast<std::size_t>(j)]
+                                    : pending_[static_cast<std::size_t>((k - 1) * n + j)];
+      put(k, j, s.q, k < segments_ ? excursion(s, jerk_limit, h) : 0.0);
+    }
+    braking_state_[static_cast<std::size_t>(j)] =
+        pending_[static_cast<std::size_t>((segments_ - 1) * n + j)];
+  }
+  // The braking from the plan's end (its jerk is constant over each horizon); the last knot's
+  // excursion bounds all the braking after it.
+  for (int j = 0; j < n; ++j) {
+    const JointActionMapper& mapper = mappers_[static_cast<std::size_t>(j)];
+    JointSample s = braking_state_[static_cast<std::size_t>(j)];
+    int knot = segments_;  // the plan's last sample starts the braking
+    for (int horizon = 0; horizon < kBrakingHorizons; ++horizon) {
+      const double jerk = mapper.BrakingJerk(s);
+      const int periods = horizon < kFineBrakingHorizons ? 1 : kCoarseKnotPeriods;
+      const double dt = periods * h;
+      for (int m = 0; m < segments_ / periods; ++m) {
+        put(knot++, j, s.q, excursion(s, jerk, dt));
+        s.q += dt * s.qd + 0.5 * dt * dt * s.qdd + dt * dt * dt / 6.0 * jerk;
+        s.qd += dt * s.qdd + 0.5 * dt * dt * jerk;
+        s.qdd += dt * jerk;
+      }
+    }
+    put(knot, j, s.q, mapper.BrakingExcursion(s) + mapper.limits().acceleration * h * h);
+  }
+  collision_check_ = checker_->Check(path_positions_, path_excursions_, path_knots());
+  return collision_check_.verdict == CollisionVerdict::kClear;
+}
+
+int StepPlanner::path_knots() const {
+  return segments_ + 1 + kFineBrakingHorizons * segments_ +
+         (kBrakingHorizons - kFineBrakingHorizons) * (segments_ / kCoarseKnotPeriods);
+}
+
+bool StepPlanner::Braking(int joint, std::span<JointSample> out) const {
+  return mappers_[static_cast<std::size_t>(joint)].Brake(terminal_[static_cast<std::size_t>(joint)],
+                                                         out);
+}
+
+}  // namespace ace::control

@@ -1,0 +1,191 @@
+// The collision check of planned paths on the default robot: a path into the table is refused
+// before it gets there, a path the check clears keeps the margin everywhere (dense sampling,
+// independent of the certificate), far from everything one query suffices; and the step
+// planner with the check accepts only plans whose setpoints and braking keep the margin.
+#include "ace/control/collision_check.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "ace/control/step_planner.hpp"
+#include "ace/core/config.hpp"
+#include "ace/core/random.hpp"
+
+namespace ace::test {
+namespace {
+
+using control::CollisionVerdict;
+using control::JointSample;
+using control::PathCollisionChecker;
+
+const std::string kUrdf = std::string(ACE_SOURCE_DIR) + "/config/robot/ace.urdf";
+const std::string kGeometry = std::string(ACE_SOURCE_DIR) + "/config/robot/collision.yaml";
+
+const robot::JointLimits& DefaultLimits() {
+  static const robot::JointLimits limits = robot::ParseJointLimits(
+      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml")
+          .Root()
+          .Child("robot")
+          .Child("limits"));
+  return limits;
+}
+
+// The default ready pose (config/default.yaml, sim.robot.ready).
+const std::vector<double> kReady = {0.0, 0.4, -0.06, 0.0, 1.5708, 1.5708, 0.0, 3.0816};
+
+std::vector<double> Lower() {
+  std::vector<double> v;
+  for (const auto& j : DefaultLimits().joints)
+    v.push_back(j.position_min);
+  return v;
+}
+std::vector<double> Upper() {
+  std::vector<double> v;
+  for (const auto& j : DefaultLimits().joints)
+    v.push_back(j.position_max);
+  return v;
+}
+
+// A straight joint-space path from a to b in `knots` knots; between knots the path stays within
+// the step of each joint.
+void StraightPath(const std::vector<double>& a, const std::vector<double>& b, int knots,
+                  std::vector<double>& positions, std::vector<double>& excursions) {
+  const std::size_t n = a.size();
+  positions.assign(static_cast<std::size_t>(knots) * n, 0.0);
+  excursions.assign(positions.size(), 0.0);
+  for (int k = 0; k < knots; ++k) {
+    const double s = static_cast<double>(k) / (knots - 1);
+    for (std::size_t j = 0; j < n; ++j) {
+      positions[static_cast<std::size_t>(k) * n + j] = a[j] + s * (b[j] - a[j]);
+      excursions[static_cast<std::size_t>(k) * n + j] =
+          k + 1 < knots ? std::abs(b[j] - a[j]) / (knots - 1) : 0.0;
+    }
+  }
+}
+
+// The smallest distance along the straight path, sampled 20 times per knot interval.
+double DenseMinimum(const robot::CollisionModel& model, const std::vector<double>& a,
+                    const std::vector<double>& b, int knots, int up_to_knot) {
+  double lowest = 1e300;
+  Eigen::VectorXd q(static_cast<Eigen::Index>(a.size()));
+  const int samples = 20 * (knots - 1);
+  for (int i = 0; i <= samples && i <= 20 * up_to_knot; ++i) {
+    const double s = static_cast<double>(i) / samples;
+    for (std::size_t j = 0; j < a.size(); ++j)
+      q(static_cast<Eigen::Index>(j)) = a[j] + s * (b[j] - a[j]);
+    lowest = std::min(lowest, model.MinimumDistance(q).distance);
+  }
+  return lowest;
+}
+
+TEST(PathCollisionCheck, PathIntoTheTableIsRefusedBeforeItGetsThere) {
+  const robot::CollisionModel model(kUrdf, kGeometry);
+  const PathCollisionChecker checker(model, Lower(), Upper(), 0.005);
+  // Towards the pose of CollisionModelTest.RacketDrivenIntoTheTableTopIsPenetration.
+  const std::vector<double> table = {0.0, 0.78, 0.0, 0.5, 1.3, 3.14159265358979 - 1.8, 0.0, 0.0};
+  std::vector<double> positions, excursions;
+  StraightPath(kReady, table, 100, positions, excursions);
+  const control::CollisionCheckResult r = checker.Check(positions, excursions, 100);
+  ASSERT_NE(r.verdict, CollisionVerdict::kClear);
+  // Everything before the knot where it stopped keeps the margin.
+  EXPECT_GT(DenseMinimum(model, kReady, table, 100, r.knot), 0.005);
+  EXPECT_GT(r.queries, 1);
+}
+
+TEST(PathCollisionCheck, ClearedPathsKeepTheMarginEverywhere) {
+  const robot::CollisionModel model(kUrdf, kGeometry);
+  const double margin = 0.005;
+  const PathCollisionChecker checker(model, Lower(), Upper(), margin);
+  core::Rng rng(41);
+  int clear = 0;
+  int refused = 0;
+  std::vector<double> positions, excursions;
+  for (int trial = 0; trial < 60; ++trial) {
+    // From the ready pose to a random pose around it.
+    std::vector<double> b = kReady;
+    for (std::size_t j = 0; j < b.size(); ++j) {
+      const auto& l = DefaultLimits().joints[j];
+      b[j] = std::clamp(b[j] + rng.Uniform(-0.8, 0.8), l.position_min, l.position_max);
+    }
+    StraightPath(kReady, b, 40, positions, excursions);
+    const control::CollisionCheckResult r = checker.Check(positions, excursions, 40);
+    if (r.verdict == CollisionVerdict::kClear) {
+      EXPECT_GT(DenseMinimum(model, kReady, b, 40, 40), margin) << trial;
+      ++clear;
+    } else {
+      ++refused;
+    }
+  }
+  EXPECT_GT(clear, 10);
+  EXPECT_GT(refused, 3);
+}
+
+TEST(PathCollisionCheck, OneQuerySufficesFarFromEverything) {
+  const robot::CollisionModel model(kUrdf, kGeometry);
+  const PathCollisionChecker checker(model, Lower(), Upper(), 0.005);
+  std::vector<double> b = kReady;
+  b[2] += 0.002;  // the shoulder a little
+  std::vector<double> positions, excursions;
+  StraightPath(kReady, b, 33, positions, excursions);
+  const control::CollisionCheckResult r = checker.Check(positions, excursions, 33);
+  EXPECT_EQ(r.verdict, CollisionVerdict::kClear);
+  EXPECT_EQ(r.queries, 1);
+}
+
+// Chained plans from the ready pose with random actions: every accepted plan's setpoints and
+// braking keep the margin at every 1 ms sample (checked densely, query by query); plans that
+// would not are refused, and the robot then carries on from where it is.
+TEST(StepPlannerCollision, AcceptedPlansAndTheirBrakingKeepTheMargin) {
+  const robot::CollisionModel model(kUrdf, kGeometry);
+  const double margin = 0.005;
+  control::StepPlanner planner(DefaultLimits(), 32, 0.001, model, margin);
+  const int n = planner.joints();
+  core::Rng rng(43);
+  std::vector<JointSample> state(static_cast<std::size_t>(n));
+  std::vector<double> action(static_cast<std::size_t>(2 * n));
+  std::vector<JointSample> braking(600);
+  Eigen::VectorXd q(n);
+  int accepted = 0;
+  int refused = 0;
+  for (int run = 0; run < 12; ++run) {
+    for (int j = 0; j < n; ++j)
+      state[static_cast<std::size_t>(j)] = {kReady[static_cast<std::size_t>(j)], 0.0, 0.0};
+    for (int step = 0; step < 40; ++step) {
+      for (double& a : action)
+        a = rng.Uniform(-1.0, 1.0);
+      const control::StepStatus status = planner.Plan(state, action);
+      if (status == control::StepStatus::kCollision) {
+        ++refused;
+        break;  // the robot would brake; start the next run
+      }
+      ASSERT_EQ(status, control::StepStatus::kOk);
+      ++accepted;
+      for (int k = 1; k <= 32; ++k) {
+        for (int j = 0; j < n; ++j)
+          q(j) = planner.setpoint(k, j).q;
+        ASSERT_GT(model.MinimumDistance(q).distance, margin) << run << " step " << step;
+      }
+      std::vector<std::vector<JointSample>> paths(static_cast<std::size_t>(n));
+      for (int j = 0; j < n; ++j) {
+        paths[static_cast<std::size_t>(j)].resize(braking.size());
+        planner.Braking(j, paths[static_cast<std::size_t>(j)]);
+      }
+      for (std::size_t k = 0; k < braking.size(); ++k) {
+        for (int j = 0; j < n; ++j)
+          q(j) = paths[static_cast<std::size_t>(j)][k].q;
+        ASSERT_GT(model.MinimumDistance(q).distance, margin) << run << " braking sample " << k;
+      }
+      for (int j = 0; j < n; ++j)
+        state[static_cast<std::size_t>(j)] = planner.terminal()[static_cast<std::size_t>(j)];
+    }
+  }
+  EXPECT_GT(accepted, 100);
+  EXPECT_GT(refused, 0);
+}
+
+}  // namespace
+}  // namespace ace::test

@@ -1,0 +1,93 @@
+// `ace-tool plan` through the shell: a request from rest gives the summary, 32 setpoints that
+// start where the joints are and end on the mapped targets, and a braking that ends at rest;
+// malformed requests exit with status 2 naming the field, unsafe states with status 1.
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tool_runner.hpp"
+
+namespace ace::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::vector<nlohmann::json> Lines(const std::string& text) {
+  std::vector<nlohmann::json> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);)
+    lines.push_back(nlohmann::json::parse(line));
+  return lines;
+}
+
+// The default robot at its ready pose (config/default.yaml), at rest.
+const char* kReady = R"({"joints": [{"q": 0}, {"q": 0.4}, {"q": -0.06}, {"q": 0},
+    {"q": 1.5708}, {"q": 1.5708}, {"q": 0}, {"q": 3.0}],)";
+
+TEST(PlanCli, PrintsTheSetpointsAndTheBrakingAsJsonLines) {
+  const ToolResult r =
+      RunTool("plan", std::string(kReady) +
+                          R"( "action": [0.5, 0, 0, 0, 0, 0, 0, 0, 1, -1, 0, 0, 0, 0, 0, 0.3]})");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::vector<nlohmann::json> lines = Lines(r.out);
+  ASSERT_GT(lines.size(), 33u);
+  const nlohmann::json& summary = lines[0];
+  EXPECT_EQ(summary["status"], "ok");
+  EXPECT_EQ(summary["segments"], 32);
+  ASSERT_EQ(summary["targets"].size(), 8u);
+  EXPECT_EQ(summary["targets"][0]["joint"], "rail_y");
+  // a_qd = 1 for rail_y: the fastest terminal velocity it can reach from rest, forwards.
+  EXPECT_GT(summary["targets"][0]["qd"].get<double>(), 0.0);
+  // The 32 setpoints, the last on the targets.
+  for (int k = 1; k <= 32; ++k) {
+    EXPECT_NEAR(lines[static_cast<std::size_t>(k)]["t"].get<double>(), 0.001 * k, 1e-12);
+    EXPECT_FALSE(lines[static_cast<std::size_t>(k)].contains("braking"));
+  }
+  for (int j = 0; j < 8; ++j) {
+    EXPECT_NEAR(lines[32]["q"][j].get<double>(), summary["targets"][j]["q"].get<double>(), 1e-10);
+    EXPECT_NEAR(lines[32]["qd"][j].get<double>(), summary["targets"][j]["qd"].get<double>(), 1e-7);
+  }
+  // Joints with a zero action component and a centred range stay close to their start.
+  EXPECT_NEAR(lines[1]["q"][2].get<double>(), -0.06, 1e-3);
+  // The braking follows and ends with every joint at rest (below 1e-9 of its limits).
+  EXPECT_TRUE(lines[33]["braking"].get<bool>());
+  for (int j = 0; j < 8; ++j) {
+    EXPECT_LT(std::abs(lines.back()["qd"][j].get<double>()), 1e-8);
+    EXPECT_LT(std::abs(lines.back()["qdd"][j].get<double>()), 1e-7);
+  }
+}
+
+TEST(PlanCli, MalformedRequestsNameTheField) {
+  ToolResult r = RunTool("plan", R"({"joints": [{"q": 0}], "action": []})");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("joints: expected an array of 8 joint states"));
+  r = RunTool("plan", std::string(kReady) + R"( "action": [0, 0]})");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("action: expected an array of 16 numbers"));
+  r = RunTool("plan", R"({"joints": [{"q": 0, "qdot": 1}, {}, {}, {}, {}, {}, {}, {}],
+      "action": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]})");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("joints[0]"));
+  EXPECT_THAT(r.err, HasSubstr("qdot"));
+  r = RunTool("plan", std::string(kReady) + R"( "action": [2, 0, 0, 0, 0, 0, 0, 0,
+      0, 0, 0, 0, 0, 0, 0, 0]})");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.out, HasSubstr("invalid_action"));
+}
+
+TEST(PlanCli, RefusesAStateThatCannotBeStopped) {
+  // The rail at full speed 1 cm before its end.
+  const ToolResult r = RunTool("plan", R"({"joints": [{"q": 0.77, "qd": 2.5}, {"q": 0.4},
+      {"q": -0.06}, {"q": 0}, {"q": 1.5708}, {"q": 1.5708}, {"q": 0}, {"q": 3.0}],
+      "action": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]})");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_THAT(r.out, HasSubstr("outside_safe_set"));
+}
+
+}  // namespace
+}  // namespace ace::test

@@ -1,0 +1,127 @@
+// The JSON front end of the step planner.
+#include "plan_command.hpp"
+
+#include <algorithm>
+#include <istream>
+#include <iterator>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "ace/control/step_planner.hpp"
+#include "json_input.hpp"
+
+namespace ace::tool {
+namespace {
+
+// The braking is printed until every joint is at rest, at most this long.
+constexpr int kMaxBrakingSamples = 5000;
+
+nlohmann::json Samples(const std::vector<control::JointSample>& joints, double t, bool braking) {
+  nlohmann::json line = {{"t", t}};
+  if (braking) line["braking"] = true;
+  nlohmann::json q = nlohmann::json::array(), qd = nlohmann::json::array(),
+                 qdd = nlohmann::json::array();
+  for (const auto& s : joints) {
+    q.push_back(s.q);
+    qd.push_back(s.qd);
+    qdd.push_back(s.qdd);
+  }
+  line["q"] = q;
+  line["qd"] = qd;
+  line["qdd"] = qdd;
+  return line;
+}
+
+}  // namespace
+
+int RunPlan(const app::AceConfig& config, std::istream& in, std::ostream& out) {
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const nlohmann::json request = ParseJsonObject(text);
+  ExpectOnlyKeys(request, {"joints", "action"}, "plan request");
+  const double period = config.joint_dynamics.command_period;
+  control::StepPlanner planner(config.joint_limits, control::kPolicyHorizonSegments, period);
+  const int n = planner.joints();
+  if (!request.contains("joints") || !request["joints"].is_array() ||
+      static_cast<int>(request["joints"].size()) != n) {
+    throw InputError("plan request: joints: expected an array of " + std::to_string(n) +
+                     " joint states {q, qd, qdd}, in the robot's joint order");
+  }
+  std::vector<control::JointSample> start;
+  for (int j = 0; j < n; ++j) {
+    const nlohmann::json& joint = request["joints"][static_cast<std::size_t>(j)];
+    const std::string where = "plan request: joints[" + std::to_string(j) + "]";
+    if (!joint.is_object()) throw InputError(where + ": expected an object {q, qd, qdd}");
+    ExpectOnlyKeys(joint, {"q", "qd", "qdd"}, where);
+    try {
+      start.push_back({RequireNumber(joint, "q"), OptionalNumber(joint, "qd", 0.0),
+                       OptionalNumber(joint, "qdd", 0.0)});
+    } catch (const InputError& e) {
+      throw InputError(where + ": " + e.what());
+    }
+  }
+  if (!request.contains("action") || !request["action"].is_array() ||
+      static_cast<int>(request["action"].size()) != 2 * n) {
+    throw InputError("plan request: action: expected an array of " + std::to_string(2 * n) +
+                     " numbers in [-1, 1] (a_q of every joint, then a_qd of every joint)");
+  }
+  std::vector<double> action;
+  for (std::size_t i = 0; i < request["action"].size(); ++i) {
+    const nlohmann::json& a = request["action"][i];
+    if (!a.is_number()) {
+      throw InputError("plan request: action[" + std::to_string(i) + "]: expected a number");
+    }
+    action.push_back(a.get<double>());
+  }
+
+  const control::StepStatus status = planner.Plan(start, action);
+  nlohmann::json summary = {
+      {"status", control::ToString(status)}, {"period", period}, {"segments", planner.segments()}};
+  if (status != control::StepStatus::kOk) {
+    out << summary.dump() << '\n';
+    return 1;
+  }
+  nlohmann::json targets = nlohmann::json::array();
+  for (int j = 0; j < n; ++j) {
+    const control::MappedTarget& t = planner.targets()[static_cast<std::size_t>(j)];
+    targets.push_back({{"joint", planner.mapper(j).limits().name},
+                       {"q", t.q},
+                       {"qd", t.qd},
+                       {"qdd_min", t.qdd.lo},
+                       {"qdd_max", t.qdd.hi},
+                       {"braking_pole", planner.mapper(j).braking_pole()}});
+  }
+  summary["targets"] = targets;
+  summary["qp_iterations"] = planner.qp_iterations();
+  out << summary.dump() << '\n';
+  std::vector<control::JointSample> row(static_cast<std::size_t>(n));
+  for (int k = 1; k <= planner.segments(); ++k) {
+    for (int j = 0; j < n; ++j)
+      row[static_cast<std::size_t>(j)] = planner.setpoint(k, j);
+    out << Samples(row, k * period, false).dump() << '\n';
+  }
+  // The braking, sampled until every joint has come to rest.
+  int braking_samples = 0;
+  for (int j = 0; j < n; ++j) {
+    braking_samples = std::max(
+        braking_samples, planner.mapper(j).BrakingSamples(
+                             planner.terminal()[static_cast<std::size_t>(j)], kMaxBrakingSamples));
+  }
+  std::vector<std::vector<control::JointSample>> braking(
+      static_cast<std::size_t>(n),
+      std::vector<control::JointSample>(static_cast<std::size_t>(braking_samples)));
+  for (int j = 0; j < n; ++j)
+    planner.Braking(j, braking[static_cast<std::size_t>(j)]);
+  for (int k = 0; k < braking_samples; ++k) {
+    for (int j = 0; j < n; ++j) {
+      row[static_cast<std::size_t>(j)] =
+          braking[static_cast<std::size_t>(j)][static_cast<std::size_t>(k)];
+    }
+    out << Samples(row, (planner.segments() + k + 1) * period, true).dump() << '\n';
+  }
+  return 0;
+}
+
+}  // namespace ace::tool

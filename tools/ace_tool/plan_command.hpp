@@ -1,0 +1,18 @@
+// `ace-tool plan`: one policy step of the controller (control/step_planner.hpp) on a JSON request
+// from stdin, {"joints": [{"q", "qd", "qdd"} per joint], "action": [2 N numbers]}, printed as JSON
+// lines: a summary (status, mapped targets, braking pole), the T setpoints at 1 kHz, then the
+// plan's braking from its terminal state until every joint is at rest (docs/control.md, "ace-tool
+// plan").
+#pragma once
+
+#include <iosfwd>
+
+#include "ace/app/config.hpp"
+
+namespace ace::tool {
+
+// Exit status 0 when the plan is accepted, 1 when the planner refuses it (the summary's status
+// says why); a malformed request throws InputError naming the field.
+int RunPlan(const app::AceConfig& config, std::istream& in, std::ostream& out);
+
+}  // namespace ace::tool
