@@ -13,10 +13,12 @@ namespace ace::control {
 namespace {
 
 // S is tightened by this for the terminal state (a fraction of the limits), so that round-off in
-// the polygon cannot put a target just outside S; the start state is tested without it.
-constexpr double kMargin = 1e-9;
+// the polygon and the QP's tolerance (an inactive terminal-acceleration bound may be exceeded by
+// 1e-6 per second squared, under 1e-7 of any default acceleration limit) cannot put a plan's
+// end outside S; the start state is tested without it.
+constexpr double kMargin = 1e-7;
 // The position cuts of F are this fraction of the range inside S's boundary (Region()).
-constexpr double kCutDepth = 1e-6;
+constexpr double kCutDepth = 1e-5;
 constexpr int kMaxCuts = 64;
 // The braking law's state has converged when |Acl^s| is below this.
 constexpr double kConverged = 1e-13;
@@ -56,19 +58,71 @@ struct HalfPlane {
   double b;
 };
 
-// Clips the convex polygon (in, count) by h into out; returns the new count.
-int Clip(const Eigen::Vector2d* in, int count, const HalfPlane& h, Eigen::Vector2d* out) {
+// Clips the convex polygon (in, count) by h into out (room for `capacity` vertices; a clip adds
+// at most one in exact arithmetic, and round-off near a line through vertices may add more, so
+// the output stops at the capacity); returns the new count.
+int Clip(const Eigen::Vector2d* in, int count, const HalfPlane& h, Eigen::Vector2d* out,
+         int capacity) {
   int size = 0;
-  for (int i = 0; i < count; ++i) {
+  for (int i = 0; i < count && size < capacity; ++i) {
     const Eigen::Vector2d& p = in[i];
     const Eigen::Vector2d& q = in[(i + 1) % count];
     const double dp = h.n.dot(p) - h.b;
     const double dq = h.n.dot(q) - h.b;
     if (dp <= 0.0) out[size++] = p;
-    if ((dp < 0.0 && dq > 0.0) || (dp > 0.0 && dq < 0.0)) {
+    if (size < capacity && ((dp < 0.0 && dq > 0.0) || (dp > 0.0 && dq < 0.0))) {
       out[size++] = p + (dp / (dp - dq)) * (q - p);
     }
   }
+  return size;
+}
+
+// The convex hull of the counter-clockwise convex polygon (poly, count) and the point p, written
+// back into poly (scratch: room for `capacity` vertices); returns the new count. The edges that
+// see p (p strictly on their outer side) form one chain; its inner vertices give way to p.
+int AddToConvexPolygon(Eigen::Vector2d* poly, int count, const Eigen::Vector2d& p,
+                       Eigen::Vector2d* scratch, int capacity) {
+  if (count == 0) {
+    poly[0] = p;
+    return 1;
+  }
+  const auto sees = [&](int i) {  // edge i, from vertex i to i + 1
+    const Eigen::Vector2d& a = poly[i];
+    const Eigen::Vector2d& b = poly[(i + 1) % count];
+    return (b.x() - a.x()) * (p.y() - a.y()) - (b.y() - a.y()) * (p.x() - a.x()) < 0.0;
+  };
+  if (count < 3) {  // a point or a segment: the hull of at most three points
+    scratch[0] = poly[0];
+    int size = 1;
+    if (count == 2) scratch[size++] = poly[1];
+    scratch[size++] = p;
+    if (size == 3 && (scratch[1] - scratch[0]).x() * (p - scratch[0]).y() -
+                             (scratch[1] - scratch[0]).y() * (p - scratch[0]).x() <
+                         0.0) {
+      std::swap(scratch[1], scratch[2]);  // counter-clockwise
+    }
+    std::copy(scratch, scratch + size, poly);
+    return size;
+  }
+  int first = -1;  // the first edge of the visible chain: it sees p, the one before does not
+  for (int i = 0; i < count; ++i) {
+    if (sees(i) && !sees((i + count - 1) % count)) {
+      first = i;
+      break;
+    }
+  }
+  if (first < 0) return count;  // inside (or every edge sees p: impossible for a convex polygon)
+  int last = first;             // the last edge of the chain
+  while (sees((last + 1) % count) && (last + 1) % count != first)
+    last = (last + 1) % count;
+  // Keep vertex last + 1 around to vertex first (the chain's ends), then p.
+  int size = 0;
+  for (int i = (last + 1) % count;; i = (i + 1) % count) {
+    if (size < capacity - 1) scratch[size++] = poly[i];
+    if (i == first) break;
+  }
+  scratch[size++] = p;
+  std::copy(scratch, scratch + size, poly);
   return size;
 }
 
@@ -333,7 +387,7 @@ void JointActionMapper::Region(const JointSample& x0, FeasibleRegion& region) co
     for (int i = 0; i < count && inside; ++i)
       inside = n.dot(current[i]) <= b;
     if (inside) return;
-    count = std::min(Clip(current, count, {n, b}, next), FeasibleRegion::kCapacity - 1);
+    count = Clip(current, count, {n, b}, next, FeasibleRegion::kCapacity);
     std::swap(current, next);
   };
   // Response of a state component at sample k to u = (j1, j2) / J.
@@ -405,6 +459,15 @@ void JointActionMapper::Region(const JointSample& x0, FeasibleRegion& region) co
       for (const auto& c : samples)
         clip(side * normal(c), limit - side * offset(c));
     }
+  }
+  // The cuts stop short of S's boundary, so they may have cut off the braking law's own horizon,
+  // the witness that keeps F from ever being empty. It is feasible whenever x0 is in S (its
+  // samples are S's first rows, its end is in S by invariance), and the feasible set is convex:
+  // put it back by taking the hull with it.
+  const double braking = BrakingJerk(x0) / J;  // the same jerk over both pieces
+  if (std::abs(braking) <= 1.0 && InSafeSet(x0)) {
+    count = AddToConvexPolygon(current, count, Eigen::Vector2d(braking, braking), next,
+                               FeasibleRegion::kCapacity);
   }
   // To (q, qd) at the end of the horizon.
   region.size = count;
@@ -525,15 +588,22 @@ Interval JointActionMapper::SafeAccelerations(double q, double qd) const {
   for (const double side : {1.0, -1.0}) {
     const double limit =
         side > 0.0 ? limits_.position_max - room - q : q - limits_.position_min - room;
-    for (const double end : {1.0, -1.0}) {  // raise range.lo, then lower range.hi
+    for (const double end : {1.0, -1.0}) {  // lower range.hi, then raise range.lo
       double a = end > 0.0 ? range.hi : range.lo;
       int previous = -1;
-      for (int iteration = 0; iteration < 64 && !range.empty(); ++iteration) {
+      bool settled = false;
+      for (int iteration = 0; iteration < 64 && !range.empty() && !settled; ++iteration) {
         const Eigen::Vector2d w = side * Eigen::Vector2d(qd, a);
-        if (position_.Bound(w) <= limit) break;  // admissible, cheaply
+        if (position_.Bound(w) <= limit) {  // admissible, cheaply
+          settled = true;
+          break;
+        }
         int vertex = 0;
         const double g = position_.Max(w, &vertex);
-        if (g <= limit || vertex == previous) break;  // admissible, or on this piece's root
+        if (g <= limit || vertex == previous) {  // admissible, or on this piece's root
+          settled = true;
+          break;
+        }
         previous = vertex;
         const Eigen::Vector2d& c = position_.vertices()[static_cast<std::size_t>(vertex)];
         // side (c_x qd + c_y a') = limit on this piece.
@@ -545,6 +615,9 @@ Interval JointActionMapper::SafeAccelerations(double q, double qd) const {
         a = (limit - side * c.x() * qd) / slope;
         (end > 0.0 ? range.hi : range.lo) = a;
       }
+      // Not settled within the cap: this end is not known to be admissible (Map() then keeps
+      // the witness's acceleration alone).
+      if (!settled && !range.empty()) range = {1.0, -1.0};
     }
   }
   return range;

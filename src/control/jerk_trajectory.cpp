@@ -76,7 +76,10 @@ QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, do
   // The last sample's position and velocity are the equalities: a target outside the limits is
   // infeasible as such (and would otherwise meet the limit rows the equalities replace).
   if (q_target < limits.position_min || q_target > limits.position_max ||
-      std::abs(qd_target) > limits.velocity || qdd_target.empty()) {
+      std::abs(qd_target) > limits.velocity ||
+      Interval{std::max(qdd_target.lo, -limits.acceleration),
+               std::min(qdd_target.hi, limits.acceleration)}
+          .empty()) {
     return QpExit::kInfeasible;
   }
   const double h2 = h * h;

@@ -8,19 +8,21 @@
 namespace ace::control {
 namespace {
 
-// Setpoints may exceed a limit by the QP's round-off: 1e-12 in the scaled jerks is 1e-12 m or
-// rad, 1e-9 per second and 1e-6 per second squared at 1 ms (jerk_trajectory.cpp), far below
-// this fraction of any limit.
+// Setpoints may exceed a limit by the QP's tolerance: 1e-12 in the scaled jerks h^3 j is 1e-12 m
+// or rad, 1e-9 per second, 1e-6 per second squared and 1e-3 per cubic second at 1 ms
+// (jerk_trajectory.cpp). The check allows this fraction of each limit, and for the jerk at least
+// twice the QP's tolerance (1e-6 of a jerk limit of 800 would be less than it).
 constexpr double kLimitTolerance = 1e-6;
 
 bool WithinLimits(const robot::JointLimit& l, const JointSample& s, const JointSample& previous,
-                  double period) {
+                  double period, double jerk_tolerance) {
   const double range = l.position_max - l.position_min;
   return s.q >= l.position_min - kLimitTolerance * range &&
          s.q <= l.position_max + kLimitTolerance * range &&
          std::abs(s.qd) <= l.velocity * (1.0 + kLimitTolerance) &&
          std::abs(s.qdd) <= l.acceleration * (1.0 + kLimitTolerance) &&
-         std::abs(s.qdd - previous.qdd) <= l.jerk * period * (1.0 + kLimitTolerance);
+         std::abs(s.qdd - previous.qdd) <=
+             (l.jerk + std::max(kLimitTolerance * l.jerk, jerk_tolerance)) * period;
 }
 
 }  // namespace
@@ -93,15 +95,25 @@ StepStatus StepPlanner::Plan(std::span<const JointSample> start, std::span<const
     const MapStatus mapped =
         mapper.Map(start[ju], action[ju], action[ju + static_cast<std::size_t>(n)], target);
     if (mapped != MapStatus::kOk) return StepStatus::kOutsideSafeSet;
-    const QpExit exit = planners_[ju].Plan(start[ju], target.q, target.qd, target.qdd,
+    // The QP may exceed an inactive bound by its primal tolerance (in h^2 qdd for this row):
+    // give it the interval shrunk by twice that, never so far as to lose the witness.
+    const double slack =
+        2.0 * planners_[ju].solver().settings().primal_tolerance / (period_ * period_);
+    const Interval qdd{std::min(target.qdd.lo + slack, target.witness_qdd),
+                       std::max(target.qdd.hi - slack, target.witness_qdd)};
+    const QpExit exit = planners_[ju].Plan(start[ju], target.q, target.qd, qdd,
                                            mapper.trajectory_limits(), scratch_, warm_start);
     qp_iterations_ += planners_[ju].solver().iterations();
     if (exit != QpExit::kOptimal) return StepStatus::kQpFailed;
     // The safety check of every setpoint before the plan can be accepted.
+    const double jerk_tolerance =
+        2.0 * planners_[ju].solver().settings().primal_tolerance / (period_ * period_ * period_);
     JointSample previous = start[ju];
     for (int k = 0; k < segments_; ++k) {
       const JointSample& s = scratch_[static_cast<std::size_t>(k)];
-      if (!WithinLimits(mapper.limits(), s, previous, period_)) return StepStatus::kLimitViolation;
+      if (!WithinLimits(mapper.limits(), s, previous, period_, jerk_tolerance)) {
+        return StepStatus::kLimitViolation;
+      }
       previous = s;
       pending_[static_cast<std::size_t>(k * n + j)] = s;
     }

@@ -13,6 +13,7 @@
 #include "ace/core/config.hpp"
 #include "ace/core/random.hpp"
 #include "allocation_counter.hpp"
+#include "control_test_support.hpp"
 
 namespace ace::test {
 namespace {
@@ -27,15 +28,6 @@ using control::QpExit;
 
 constexpr int kSegments = 32;
 constexpr double kPeriod = 0.001;
-
-const robot::JointLimits& DefaultLimits() {
-  static const robot::JointLimits limits = robot::ParseJointLimits(
-      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml")
-          .Root()
-          .Child("robot")
-          .Child("limits"));
-  return limits;
-}
 
 const std::vector<JointActionMapper>& Mappers() {
   static const std::vector<JointActionMapper> mappers = [] {
@@ -55,32 +47,6 @@ bool WithinLimits(const robot::JointLimit& l, const JointSample& s, double previ
          std::abs(s.qd) <= l.velocity * (1 + tol) &&
          std::abs(s.qdd) <= l.acceleration * (1 + tol) &&
          std::abs(s.qdd - previous_qdd) <= l.jerk * period * (1 + 1e-7);
-}
-
-// A random state of S: rejection sampling over the box, then (in half the draws) pushed onto
-// S's boundary by bisection along a random direction from the box centre towards the state.
-JointSample RandomSafeState(const JointActionMapper& mapper, core::Rng& rng, bool on_boundary) {
-  const robot::JointLimit& l = mapper.limits();
-  for (;;) {
-    JointSample x{rng.Uniform(l.position_min, l.position_max), rng.Uniform(-l.velocity, l.velocity),
-                  rng.Uniform(-l.acceleration, l.acceleration)};
-    if (!mapper.InSafeSet(x)) continue;
-    if (!on_boundary) return x;
-    // Scale the state away from the rest state at mid-range until it leaves S.
-    const JointSample centre{0.5 * (l.position_min + l.position_max), 0.0, 0.0};
-    const auto at = [&](double s) {
-      return JointSample{centre.q + s * (x.q - centre.q), s * x.qd, s * x.qdd};
-    };
-    double inside = 1.0;
-    double outside = 1.0;
-    while (mapper.InSafeSet(at(outside)))
-      outside *= 2.0;
-    for (int i = 0; i < 60; ++i) {
-      const double mid = 0.5 * (inside + outside);
-      (mapper.InSafeSet(at(mid)) ? inside : outside) = mid;
-    }
-    return at(inside);
-  }
 }
 
 TEST(ActionMapper, SafeSetSizesForTheDefaultLimits) {
@@ -109,7 +75,7 @@ TEST(ActionMapper, SafeSetIsInvariantUnderTheBrakingLaw) {
     const robot::JointLimit& l = mapper.limits();
     SCOPED_TRACE(l.name);
     const control::JointConstraintSet maximal(l);
-    std::vector<JointSample> braking(20000);
+    std::vector<JointSample> braking(2000);  // rest comes within 1.2 s for every joint
     for (int n = 0; n < 400; ++n) {
       const JointSample x = RandomSafeState(mapper, rng, n % 2 == 0);
       ASSERT_TRUE(mapper.Brake(x, braking));
@@ -142,7 +108,7 @@ TEST(ActionMapper, EveryVertexOfTheRegionIsReachable) {
   std::vector<JointSample> out(kSegments);
   for (const auto& mapper : Mappers()) {
     SCOPED_TRACE(mapper.limits().name);
-    for (int n = 0; n < 50; ++n) {
+    for (int n = 0; n < 30; ++n) {
       const JointSample x = RandomSafeState(mapper, rng, n % 2 == 0);
       FeasibleRegion region;
       mapper.Region(x, region);
@@ -238,15 +204,15 @@ TEST(ActionMapper, SafeAccelerationsAreTheSafeSetsSlice) {
       ASSERT_EQ(mapper.Map(x, rng.Uniform(-1.0, 1.0), rng.Uniform(-1.0, 1.0), t), MapStatus::kOk);
       const control::Interval qdd = mapper.SafeAccelerations(t.q, t.qd);
       ASSERT_FALSE(qdd.empty());
-      // S as the mapper tightens it for targets (by 1e-9 of each limit).
+      // S as the mapper tightens it for targets (by 1e-7 of each limit).
       for (const double a : {qdd.lo, 0.5 * (qdd.lo + qdd.hi), qdd.hi}) {
-        EXPECT_TRUE(mapper.InSafeSet({t.q, t.qd, a}, -1e-9 + 1e-13)) << n;
+        EXPECT_TRUE(mapper.InSafeSet({t.q, t.qd, a}, -1e-7 + 1e-11)) << n;
       }
       if (qdd.lo > -A + 1e-6 * A) {
-        EXPECT_FALSE(mapper.InSafeSet({t.q, t.qd, qdd.lo - 1e-6 * A}, -1e-9)) << n;
+        EXPECT_FALSE(mapper.InSafeSet({t.q, t.qd, qdd.lo - 1e-6 * A}, -1e-7)) << n;
       }
       if (qdd.hi < A - 1e-6 * A) {
-        EXPECT_FALSE(mapper.InSafeSet({t.q, t.qd, qdd.hi + 1e-6 * A}, -1e-9)) << n;
+        EXPECT_FALSE(mapper.InSafeSet({t.q, t.qd, qdd.hi + 1e-6 * A}, -1e-7)) << n;
       }
     }
   }

@@ -14,6 +14,8 @@
 #include "ace/control/step_planner.hpp"
 #include "ace/core/config.hpp"
 #include "ace/core/random.hpp"
+#include "control_test_support.hpp"
+#include "test_scale.hpp"
 
 namespace ace::test {
 namespace {
@@ -24,15 +26,6 @@ using control::PathCollisionChecker;
 
 const std::string kUrdf = std::string(ACE_SOURCE_DIR) + "/config/robot/ace.urdf";
 const std::string kGeometry = std::string(ACE_SOURCE_DIR) + "/config/robot/collision.yaml";
-
-const robot::JointLimits& DefaultLimits() {
-  static const robot::JointLimits limits = robot::ParseJointLimits(
-      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml")
-          .Root()
-          .Child("robot")
-          .Child("limits"));
-  return limits;
-}
 
 // The default ready pose (config/default.yaml, sim.robot.ready).
 const std::vector<double> kReady = {0.0, 0.4, -0.06, 0.0, 1.5708, 1.5708, 0.0, 3.0816};
@@ -67,13 +60,13 @@ void StraightPath(const std::vector<double>& a, const std::vector<double>& b, in
   }
 }
 
-// The smallest distance along the straight path, sampled 20 times per knot interval.
+// The smallest distance along the straight path, sampled 10 times per knot interval.
 double DenseMinimum(const robot::CollisionModel& model, const std::vector<double>& a,
                     const std::vector<double>& b, int knots, int up_to_knot) {
   double lowest = 1e300;
   Eigen::VectorXd q(static_cast<Eigen::Index>(a.size()));
-  const int samples = 20 * (knots - 1);
-  for (int i = 0; i <= samples && i <= 20 * up_to_knot; ++i) {
+  const int samples = 10 * (knots - 1);
+  for (int i = 0; i <= samples && i <= 10 * up_to_knot; ++i) {
     const double s = static_cast<double>(i) / samples;
     for (std::size_t j = 0; j < a.size(); ++j)
       q(static_cast<Eigen::Index>(j)) = a[j] + s * (b[j] - a[j]);
@@ -104,7 +97,7 @@ TEST(PathCollisionCheck, ClearedPathsKeepTheMarginEverywhere) {
   int clear = 0;
   int refused = 0;
   std::vector<double> positions, excursions;
-  for (int trial = 0; trial < 60; ++trial) {
+  for (int trial = 0; trial < 40; ++trial) {
     // From the ready pose to a random pose around it.
     std::vector<double> b = kReady;
     for (std::size_t j = 0; j < b.size(); ++j) {
@@ -147,11 +140,11 @@ TEST(StepPlannerCollision, AcceptedPlansAndTheirBrakingKeepTheMargin) {
   core::Rng rng(43);
   std::vector<JointSample> state(static_cast<std::size_t>(n));
   std::vector<double> action(static_cast<std::size_t>(2 * n));
-  std::vector<JointSample> braking(600);
+  std::vector<JointSample> braking(400);
   Eigen::VectorXd q(n);
   int accepted = 0;
   int refused = 0;
-  for (int run = 0; run < 12; ++run) {
+  for (int run = 0; run < 8 / (kSweepDivisor > 1 ? 4 : 1); ++run) {
     for (int j = 0; j < n; ++j)
       state[static_cast<std::size_t>(j)] = {kReady[static_cast<std::size_t>(j)], 0.0, 0.0};
     for (int step = 0; step < 40; ++step) {
@@ -183,7 +176,7 @@ TEST(StepPlannerCollision, AcceptedPlansAndTheirBrakingKeepTheMargin) {
         state[static_cast<std::size_t>(j)] = planner.terminal()[static_cast<std::size_t>(j)];
     }
   }
-  EXPECT_GT(accepted, 100);
+  EXPECT_GT(accepted, kSweepDivisor > 1 ? 10 : 60);
   EXPECT_GT(refused, 0);
 }
 

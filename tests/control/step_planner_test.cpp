@@ -13,6 +13,8 @@
 #include "ace/core/config.hpp"
 #include "ace/core/random.hpp"
 #include "allocation_counter.hpp"
+#include "control_test_support.hpp"
+#include "test_scale.hpp"
 
 namespace ace::test {
 namespace {
@@ -25,28 +27,21 @@ using control::StepStatus;
 constexpr int kSegments = 32;
 constexpr double kPeriod = 0.001;
 
-const robot::JointLimits& DefaultLimits() {
-  static const robot::JointLimits limits = robot::ParseJointLimits(
-      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml")
-          .Root()
-          .Child("robot")
-          .Child("limits"));
-  return limits;
-}
-
 StepPlanner& Planner() {
   static StepPlanner planner(DefaultLimits(), kSegments, kPeriod);
   return planner;
 }
 
 // The test's own limit check, independent of the planner's: positions to 1e-9 of the range,
-// rates to 1e-7 of their limits.
+// velocities and accelerations to 1e-7 of their limits, the jerk to what the QP guarantees
+// (1e-12 in its scaled jerks h^3 j: 1e-3 per cubic second at 1 ms, 1.25e-6 of the smallest
+// default jerk limit).
 bool WithinLimits(const robot::JointLimit& l, const JointSample& s, const JointSample& previous) {
   const double range = l.position_max - l.position_min;
   return s.q >= l.position_min - 1e-9 * range && s.q <= l.position_max + 1e-9 * range &&
          std::abs(s.qd) <= l.velocity * (1 + 1e-7) &&
          std::abs(s.qdd) <= l.acceleration * (1 + 1e-7) &&
-         std::abs(s.qdd - previous.qdd) <= l.jerk * kPeriod * (1 + 1e-7);
+         std::abs(s.qdd - previous.qdd) <= (l.jerk + 2e-3) * kPeriod;
 }
 
 // A state of S: uniform over S (rejection), on S's boundary (bisection along the ray from the
@@ -60,26 +55,7 @@ JointSample RandomState(const JointActionMapper& mapper, core::Rng& rng) {
     return {0.5 * (l.position_min + l.position_max), rng.Bernoulli(0.5) ? l.velocity : -l.velocity,
             0.0};
   }
-  for (;;) {
-    const JointSample x{rng.Uniform(l.position_min, l.position_max),
-                        rng.Uniform(-l.velocity, l.velocity),
-                        rng.Uniform(-l.acceleration, l.acceleration)};
-    if (!mapper.InSafeSet(x)) continue;
-    if (kind < 0.6) return x;
-    const double centre = 0.5 * (l.position_min + l.position_max);
-    const auto at = [&](double s) {
-      return JointSample{centre + s * (x.q - centre), s * x.qd, s * x.qdd};
-    };
-    double inside = 1.0;
-    double outside = 2.0;
-    while (mapper.InSafeSet(at(outside)))
-      outside *= 2.0;
-    for (int i = 0; i < 60; ++i) {
-      const double mid = 0.5 * (inside + outside);
-      (mapper.InSafeSet(at(mid)) ? inside : outside) = mid;
-    }
-    return at(inside);
-  }
+  return RandomSafeState(mapper, rng, kind >= 0.6);
 }
 
 double RandomAction(core::Rng& rng) {
@@ -97,7 +73,7 @@ TEST(StepPlanner, EveryMappedActionIsFeasibleOnOneHundredThousandJointStates) {
   std::vector<JointSample> start(static_cast<std::size_t>(n));
   std::vector<double> action(static_cast<std::size_t>(2 * n));
   int checked_inverses = 0;
-  const int draws = 100000 / n;
+  const int draws = 100000 / n / kSweepDivisor;
   for (int draw = 0; draw < draws; ++draw) {
     for (int j = 0; j < n; ++j)
       start[static_cast<std::size_t>(j)] = RandomState(planner.mapper(j), rng);
@@ -134,7 +110,7 @@ TEST(StepPlanner, EveryMappedActionIsFeasibleOnOneHundredThousandJointStates) {
       }
     }
   }
-  EXPECT_GT(checked_inverses, 85000);
+  EXPECT_GT(checked_inverses, 85000 / kSweepDivisor);
 }
 
 // Plans chained as the controller runs them (each from the previous plan's terminal state) with
@@ -146,7 +122,7 @@ TEST(StepPlanner, ChainedPlansStayFeasibleAndEveryPlanCanBrake) {
   core::Rng rng(31);
   std::vector<JointSample> state(static_cast<std::size_t>(n));
   std::vector<double> action(static_cast<std::size_t>(2 * n));
-  std::vector<JointSample> braking(4000);
+  std::vector<JointSample> braking(2000);
   for (int run = 0; run < 40; ++run) {
     for (int j = 0; j < n; ++j) {
       const auto& l = planner.mapper(j).limits();

@@ -10,12 +10,21 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "source_tree.hpp"
 #include "tool_runner.hpp"
 
 namespace ace::test {
 namespace {
 
 using ::testing::HasSubstr;
+
+// `ace-tool plan` with the robot files of the source tree (the tests run in the build tree).
+std::string Plan(const std::string& options = "") {
+  std::string command = "plan";
+  for (const std::string& set : SourceTreeDataPaths())
+    command += " --set " + set;
+  return command + " " + options;
+}
 
 std::vector<nlohmann::json> Lines(const std::string& text) {
   std::vector<nlohmann::json> lines;
@@ -31,7 +40,7 @@ const char* kReady = R"({"joints": [{"q": 0}, {"q": 0.4}, {"q": -0.06}, {"q": 0}
 
 TEST(PlanCli, PrintsTheSetpointsAndTheBrakingAsJsonLines) {
   const ToolResult r =
-      RunTool("plan", std::string(kReady) +
+      RunTool(Plan(), std::string(kReady) +
                           R"( "action": [0.5, 0, 0, 0, 0, 0, 0, 0, 1, -1, 0, 0, 0, 0, 0, 0.3]})");
   ASSERT_EQ(r.status, 0) << r.err;
   const std::vector<nlohmann::json> lines = Lines(r.out);
@@ -41,6 +50,10 @@ TEST(PlanCli, PrintsTheSetpointsAndTheBrakingAsJsonLines) {
   EXPECT_EQ(summary["segments"], 32);
   ASSERT_EQ(summary["targets"].size(), 8u);
   EXPECT_EQ(summary["targets"][0]["joint"], "rail_y");
+  // The plan and its braking were checked for collisions (the ready pose is clear).
+  EXPECT_EQ(summary["collision"]["verdict"], "clear");
+  EXPECT_GE(summary["collision"]["queries"].get<int>(), 1);
+  EXPECT_NEAR(summary["collision"]["margin"].get<double>(), 0.005, 1e-15);
   // a_qd = 1 for rail_y: the fastest terminal velocity it can reach from rest, forwards.
   EXPECT_GT(summary["targets"][0]["qd"].get<double>(), 0.0);
   // The 32 setpoints, the last on the targets.
@@ -63,26 +76,37 @@ TEST(PlanCli, PrintsTheSetpointsAndTheBrakingAsJsonLines) {
 }
 
 TEST(PlanCli, MalformedRequestsNameTheField) {
-  ToolResult r = RunTool("plan", R"({"joints": [{"q": 0}], "action": []})");
+  ToolResult r = RunTool(Plan(), R"({"joints": [{"q": 0}], "action": []})");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("joints: expected an array of 8 joint states"));
-  r = RunTool("plan", std::string(kReady) + R"( "action": [0, 0]})");
+  r = RunTool(Plan(), std::string(kReady) + R"( "action": [0, 0]})");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("action: expected an array of 16 numbers"));
-  r = RunTool("plan", R"({"joints": [{"q": 0, "qdot": 1}, {}, {}, {}, {}, {}, {}, {}],
+  r = RunTool(Plan(), R"({"joints": [{"q": 0, "qdot": 1}, {}, {}, {}, {}, {}, {}, {}],
       "action": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]})");
   EXPECT_EQ(r.status, 2);
   EXPECT_THAT(r.err, HasSubstr("joints[0]"));
   EXPECT_THAT(r.err, HasSubstr("qdot"));
-  r = RunTool("plan", std::string(kReady) + R"( "action": [2, 0, 0, 0, 0, 0, 0, 0,
+  r = RunTool(Plan(), std::string(kReady) + R"( "action": [2, 0, 0, 0, 0, 0, 0, 0,
       0, 0, 0, 0, 0, 0, 0, 0]})");
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.out, HasSubstr("invalid_action"));
 }
 
+TEST(PlanCli, RefusesAPlanThatComesTooCloseToTheRobotItself) {
+  // The ready pose keeps 20 mm between the racket handle and the wrist_1 capsule: a 30 mm
+  // margin refuses any plan from it.
+  const ToolResult r =
+      RunTool(Plan("--margin 0.03"), std::string(kReady) + R"( "action": [0, 0, 0, 0, 0, 0, 0, 0,
+      0, 0, 0, 0, 0, 0, 0, 0]})");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("\"status\":\"collision\""));
+  EXPECT_THAT(r.out, HasSubstr("\"verdict\":\"collision\""));
+}
+
 TEST(PlanCli, RefusesAStateThatCannotBeStopped) {
   // The rail at full speed 1 cm before its end.
-  const ToolResult r = RunTool("plan", R"({"joints": [{"q": 0.77, "qd": 2.5}, {"q": 0.4},
+  const ToolResult r = RunTool(Plan(), R"({"joints": [{"q": 0.77, "qd": 2.5}, {"q": 0.4},
       {"q": -0.06}, {"q": 0}, {"q": 1.5708}, {"q": 1.5708}, {"q": 0}, {"q": 3.0}],
       "action": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]})");
   EXPECT_EQ(r.status, 1);

@@ -113,6 +113,9 @@ int main(int argc, char** argv) {
 
   CLI::App* plan = cli.add_subcommand(
       "plan", "one policy step: JSON joint states and action on stdin, 1 kHz setpoints out");
+  double plan_margin = 0.005;
+  plan->add_option("--margin", plan_margin, "clearance the plan and its braking must keep [m]")
+      ->check(CLI::Range(0.0, 1.0));
 
   CLI::App* demo = cli.add_subcommand("demo", "predicted rally written to an MCAP log");
   std::string demo_output;
@@ -153,7 +156,7 @@ int main(int argc, char** argv) {
     }
     if (*qp_solve) return tool::RunQpSolve(qp_file, std::cout);
     if (*qp_bench) return tool::RunQpBench(qp_file, qp_repeat, std::cout);
-    if (*plan) return tool::RunPlan(resolved, std::cin, std::cout);
+    if (*plan) return tool::RunPlan(resolved, plan_margin, std::cin, std::cout);
     if (*run) return tool::RunSimRun(resolved, run_shots, run_robot, run_out, std::cout);
     if (*stats) return tool::RunSimStats(stats_file, std::cout);
     if (*demo) {

@@ -37,12 +37,15 @@ nlohmann::json Samples(const std::vector<control::JointSample>& joints, double t
 
 }  // namespace
 
-int RunPlan(const app::AceConfig& config, std::istream& in, std::ostream& out) {
+int RunPlan(const app::AceConfig& config, double margin, std::istream& in, std::ostream& out) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const nlohmann::json request = ParseJsonObject(text);
   ExpectOnlyKeys(request, {"joints", "action"}, "plan request");
   const double period = config.joint_dynamics.command_period;
-  control::StepPlanner planner(config.joint_limits, control::kPolicyHorizonSegments, period);
+  // The robot's collision geometry, as the simulator reads it (`sim.robot`).
+  const robot::CollisionModel model(config.world.robot.urdf, config.world.robot.collision);
+  control::StepPlanner planner(config.joint_limits, control::kPolicyHorizonSegments, period, model,
+                               margin);
   const int n = planner.joints();
   if (!request.contains("joints") || !request["joints"].is_array() ||
       static_cast<int>(request["joints"].size()) != n) {
@@ -79,6 +82,14 @@ int RunPlan(const app::AceConfig& config, std::istream& in, std::ostream& out) {
   const control::StepStatus status = planner.Plan(start, action);
   nlohmann::json summary = {
       {"status", control::ToString(status)}, {"period", period}, {"segments", planner.segments()}};
+  const control::CollisionCheckResult& check = planner.collision_check();
+  if (check.queries > 0) {
+    summary["collision"] = {{"verdict", control::ToString(check.verdict)},
+                            {"knot", check.knot},
+                            {"queries", check.queries},
+                            {"min_clearance", check.min_clearance},
+                            {"margin", margin}};
+  }
   if (status != control::StepStatus::kOk) {
     out << summary.dump() << '\n';
     return 1;

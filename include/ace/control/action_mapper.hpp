@@ -13,8 +13,9 @@
 //  - The feasible region F(x0): the terminal (q, qd) of the two-piece witnesses (jerk j1 over
 //    the first half of the horizon, j2 over the second, |j| <= J) whose every sample is inside
 //    the limits and whose terminal state is in S. It is a convex polygon (the constraints are
-//    linear in (j1, j2)), never empty when x0 is in S (the braking law's own horizon is such a
-//    witness), and every point of it is reachable: its witness is a feasible point of the QP.
+//    linear in (j1, j2); cut short of S's curved boundary by 1e-5 of the range), never empty
+//    when x0 is in S (the braking law's own horizon is such a witness and is put back into it),
+//    and every point of it is reachable: its witness is a feasible point of the QP.
 //  - The map, velocity first: a_qd spans F's velocity range, a_q the slice of F at that
 //    velocity, both affinely. Centre to centre (the middle of the range and of the slice),
 //    boundary to boundary, a bijection from the open box onto F's interior; Inverse() undoes it.

@@ -28,7 +28,7 @@ struct CollisionCheckResult {
   CollisionVerdict verdict = CollisionVerdict::kClear;
   int knot = -1;               // where the verdict was reached (kCollision, kTooClose)
   int queries = 0;             // minimum-distance queries made
-  double min_clearance = 0.0;  // the smallest distance measured [m]
+  double min_clearance = 0.0;  // the smallest distance (or lower bound of one) used [m]
 };
 
 class PathCollisionChecker {

@@ -26,7 +26,7 @@ inline constexpr int kPolicyHorizonSegments = 32;
 enum class StepStatus : int {
   kOk = 0,
   kInvalidAction = 1,   // wrong size, or a component outside [-1, 1] or not a number
-  kOutsideSafeSet = 2,  // a joint's start state is outside its safe set S
+  kOutsideSafeSet = 2,  // a joint's F is empty or one point: its start is outside its safe set S
   kQpFailed = 3,        // a joint's QP did not return an optimum (a bug: F is reachable)
   kLimitViolation = 4,  // a setpoint outside the limits (a bug: the QP keeps them)
   kCollision = 5,       // the plan or its braking comes closer than the margin, or too close to
