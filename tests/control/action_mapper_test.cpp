@@ -132,6 +132,24 @@ TEST(ActionMapper, EveryVertexOfTheRegionIsReachable) {
   }
 }
 
+// The braking law's own horizon is always in F from a state of S, on S's boundary too, where
+// the cutting planes alone (short of S's curved boundary) could cut it off: F is never empty.
+TEST(ActionMapper, TheBrakingHorizonIsAlwaysInTheRegion) {
+  core::Rng rng(16);
+  std::vector<JointSample> braking(kSegments);
+  for (const auto& mapper : Mappers()) {
+    SCOPED_TRACE(mapper.limits().name);
+    for (int n = 0; n < 300; ++n) {
+      const JointSample x = RandomSafeState(mapper, rng, true);
+      mapper.Brake(x, braking);
+      double a_q = 0.0;
+      double a_qd = 0.0;
+      ASSERT_EQ(mapper.Inverse(x, braking.back().q, braking.back().qd, a_q, a_qd), MapStatus::kOk)
+          << n;
+    }
+  }
+}
+
 TEST(ActionMapper, CentreToCentreBoundaryToBoundaryAndExactInverse) {
   core::Rng rng(13);
   for (const auto& mapper : Mappers()) {

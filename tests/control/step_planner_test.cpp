@@ -123,7 +123,7 @@ TEST(StepPlanner, ChainedPlansStayFeasibleAndEveryPlanCanBrake) {
   std::vector<JointSample> state(static_cast<std::size_t>(n));
   std::vector<double> action(static_cast<std::size_t>(2 * n));
   std::vector<JointSample> braking(2000);
-  for (int run = 0; run < 40; ++run) {
+  for (int run = 0; run < 40 / kSweepDivisor; ++run) {
     for (int j = 0; j < n; ++j) {
       const auto& l = planner.mapper(j).limits();
       state[static_cast<std::size_t>(j)] = {0.5 * (l.position_min + l.position_max), 0.0, 0.0};
