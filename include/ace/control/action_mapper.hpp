@@ -38,7 +38,7 @@ namespace ace::control {
 
 enum class MapStatus : int {
   kOk = 0,
-  kOutOfRange = 1,   // an action component outside (-1, 1) (or the inverse's target outside F)
+  kOutOfRange = 1,   // an action component outside [-1, 1] (or the inverse's target outside F)
   kEmptyRegion = 2,  // F(x0) is empty or degenerate: the start is outside the safe set S
 };
 const char* ToString(MapStatus status);
@@ -95,12 +95,13 @@ class JointActionMapper {
   // F(x0). Does not allocate.
   void Region(const JointSample& start, FeasibleRegion& region) const;
 
-  // a_q, a_qd in (-1, 1) to the target; kEmptyRegion when F(x0) is empty (start outside S).
+  // a_q, a_qd in [-1, 1] (+-1: F's boundary) to the target; kOutOfRange outside the box or for
+  // NaN, kEmptyRegion when F(x0) is empty or one point (start outside S).
   MapStatus Map(const JointSample& start, double a_q, double a_qd, MappedTarget& out) const;
   // The same with F(x0) already computed by Region(start, region).
   MapStatus Map(const JointSample& start, const FeasibleRegion& region, double a_q, double a_qd,
                 MappedTarget& out) const;
-  // The action that Map() sends to (q, qd); kOutOfRange unless (q, qd) is in F's interior.
+  // The action that Map() sends to (q, qd); kOutOfRange unless (q, qd) is in F (to a few ulps).
   MapStatus Inverse(const JointSample& start, double q, double qd, double& a_q, double& a_qd) const;
 
   // x in S, with every constraint of S relaxed by `tolerance`: a fraction of the velocity,

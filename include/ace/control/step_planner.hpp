@@ -1,8 +1,10 @@
 // One policy step of the controller for all joints (issue 6): the action becomes each joint's
 // mapped target (action_mapper.hpp), the jerk-minimising QP turns it into the 1 kHz setpoints of
-// the horizon (jerk_trajectory.hpp), and every setpoint is checked against the limits before the
-// plan is accepted. The braking trajectory from the plan's terminal state is the plan's safe
-// stop: each joint's braking law, which S guarantees to be within the limits, sampled on demand.
+// the horizon (jerk_trajectory.hpp), and every setpoint is checked against the limits, and with
+// a collision model the plan and its braking against the robot's collision geometry
+// (collision_check.hpp), before the plan is accepted. The braking trajectory from the plan's
+// terminal state is the plan's safe stop: each joint's braking law, which S guarantees to be
+// within the limits, sampled on demand.
 //
 // Action layout: a = (a_q for every joint, then a_qd for every joint), joint order, each in
 // [-1, 1]. Not thread-safe (the planners' warm starts); one StepPlanner per policy thread.
