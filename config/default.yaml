@@ -109,7 +109,7 @@ sim:
   episode:
     max_duration: 3.0          # longest episode [s]
     pass_margin: 0.1           # the ball has passed once this far behind the racket face centre (-x) [m]
-    gap: 0.1                   # pause between episodes, at least every sensor's latency_max [s]
+    gap: 0.1                   # pause between episodes, >= every latency_max and contact_blackout [s]
   reward:                      # eq. 10 (docs/simulation.md, rewards)
     miss: -1.0                 # R_miss at zero closest ball-racket distance [-]
     miss_distance_weight: 1.0  # R_miss loses this per metre of closest distance [1/m]

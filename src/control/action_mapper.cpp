@@ -282,6 +282,15 @@ JointActionMapper::JointActionMapper(const robot::JointLimit& limits, int segmen
   SafeSet best = BuildSafeSet(best_rho, 1);
   rho_ = best_rho;
   k_ = best.k;
+  const double ts = horizon_;
+  closed_loop_ << 1.0 - k_(0) * ts * ts / 2.0, ts - k_(1) * ts * ts / 2.0, -k_(0) * ts,
+      1.0 - k_(1) * ts;
+  // The terminal (q, qd) of the witness u = (j1, j2) / J is free motion + G u.
+  const double J = limits_.jerk;
+  Eigen::Matrix2d terminal;
+  terminal << J * gain1_.back()(0), J * gain2_.back()(0), J * gain1_.back()(1),
+      J * gain2_.back()(1);
+  witness_from_terminal_ = terminal.inverse();
   va_ = std::move(best.va);
   position_ = detail::SupportPolygon(std::move(best.position));
 }
@@ -509,17 +518,12 @@ MapStatus JointActionMapper::Map(const JointSample& start, const FeasibleRegion&
   const double q = std::clamp(Lerp(slice, a_q), slice.lo, slice.hi);
   // The witness: the two jerks that reach (q, qd), and its terminal acceleration.
   const double t = horizon_;
-  const double J = limits_.jerk;
-  const Eigen::Vector3d& g1 = gain1_.back();
-  const Eigen::Vector3d& g2 = gain2_.back();
-  Eigen::Matrix2d m;
-  m << J * g1(0), J * g2(0), J * g1(1), J * g2(1);
   const Eigen::Vector2d rhs(q - (start.q + start.qd * t + 0.5 * start.qdd * t * t),
                             qd - (start.qd + start.qdd * t));
-  const Eigen::Vector2d u = m.inverse() * rhs;
+  const Eigen::Vector2d u = witness_from_terminal_ * rhs;
   out.q = q;
   out.qd = qd;
-  out.witness_qdd = start.qdd + J * (g1(2) * u(0) + g2(2) * u(1));
+  out.witness_qdd = start.qdd + limits_.jerk * (gain1_.back()(2) * u(0) + gain2_.back()(2) * u(1));
   out.qdd = SafeAccelerations(q, qd);
   // The witness is in S up to round-off: keep it admissible whatever the last bits say (where
   // the interval is that one point, round-off may have emptied it).
@@ -632,18 +636,16 @@ double JointActionMapper::BrakingDistance(double qd) const {
   return position_.Max(Eigen::Vector2d(std::abs(qd), 0.0));
 }
 
+bool JointActionMapper::AtRest(const JointSample& x) const {
+  return std::abs(x.qd) < kRest * limits_.velocity &&
+         std::abs(x.qdd) < kRest * limits_.acceleration;
+}
+
 int JointActionMapper::BrakingSamples(const JointSample& x, int max_samples) const {
   Eigen::Vector2d state(x.qd, x.qdd);
-  const Eigen::Matrix2d closed = [&] {
-    const double ts = horizon_;
-    Eigen::Matrix2d m;
-    m << 1.0 - k_(0) * ts * ts / 2.0, ts - k_(1) * ts * ts / 2.0, -k_(0) * ts, 1.0 - k_(1) * ts;
-    return m;
-  }();
   int samples = 0;
-  while (samples < max_samples && (std::abs(state(0)) >= kRest * limits_.velocity ||
-                                   std::abs(state(1)) >= kRest * limits_.acceleration)) {
-    state = closed * state;
+  while (samples < max_samples && !AtRest({0.0, state(0), state(1)})) {
+    state = closed_loop_ * state;
     samples += segments_;
   }
   return std::min(samples, max_samples);
@@ -651,23 +653,18 @@ int JointActionMapper::BrakingSamples(const JointSample& x, int max_samples) con
 
 bool JointActionMapper::Brake(const JointSample& x, std::span<JointSample> out) const {
   JointSample s = x;
-  const double h = period_;
   double jerk = 0.0;
   bool rest = false;
   for (std::size_t i = 0; i < out.size(); ++i) {
     if (i % static_cast<std::size_t>(segments_) == 0) {
-      rest = rest || (std::abs(s.qd) < kRest * limits_.velocity &&
-                      std::abs(s.qdd) < kRest * limits_.acceleration);
-      jerk = rest ? 0.0 : -(k_(0) * s.qd + k_(1) * s.qdd);
+      rest = rest || AtRest(s);
+      jerk = rest ? 0.0 : BrakingJerk(s);
       if (rest) s.qd = s.qdd = 0.0;
     }
-    s.q += h * s.qd + 0.5 * h * h * s.qdd + h * h * h / 6.0 * jerk;
-    s.qd += h * s.qdd + 0.5 * h * h * jerk;
-    s.qdd += h * jerk;
+    s = AfterConstantJerk(s, jerk, period_);
     out[i] = s;
   }
-  return rest || (std::abs(s.qd) < kRest * limits_.velocity &&
-                  std::abs(s.qdd) < kRest * limits_.acceleration);
+  return rest || AtRest(s);
 }
 
 }  // namespace ace::control

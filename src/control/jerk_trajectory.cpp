@@ -39,25 +39,28 @@ JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period)
   }
   const int T = segments_;
   const int general = 3 + 3 * (T - 1);
-  rows_ = Eigen::MatrixXd::Zero(general, T);
+  // The rows in the scaled jerks x = h^3 j: the terminal position, h times the terminal velocity
+  // and h^2 times the terminal acceleration, then for each sample before the last its position,
+  // h times its velocity and h^2 times its acceleration (the solver keeps its own copy).
+  Eigen::MatrixXd rows = Eigen::MatrixXd::Zero(general, T);
   for (int i = 0; i < T; ++i) {
-    rows_(0, i) = PositionGain(T - i);
-    rows_(1, i) = VelocityGain(T - i);
-    rows_(2, i) = 1.0;
+    rows(0, i) = PositionGain(T - i);
+    rows(1, i) = VelocityGain(T - i);
+    rows(2, i) = 1.0;
   }
   for (int k = 1; k < T; ++k) {
     const int r = 3 + 3 * (k - 1);
     for (int i = 0; i < k; ++i) {
-      rows_(r, i) = PositionGain(k - i);
-      rows_(r + 1, i) = VelocityGain(k - i);
-      rows_(r + 2, i) = 1.0;
+      rows(r, i) = PositionGain(k - i);
+      rows(r + 1, i) = VelocityGain(k - i);
+      rows(r + 2, i) = 1.0;
     }
   }
   f_ = Eigen::VectorXd::Zero(T);
   jerks_ = Eigen::VectorXd::Zero(T);
   bl_ = Eigen::VectorXd::Zero(T + general);
   bu_ = Eigen::VectorXd::Zero(T + general);
-  solver_.Setup(Eigen::MatrixXd::Identity(T, T), rows_, T);  // sum of squared (scaled) jerks
+  solver_.Setup(Eigen::MatrixXd::Identity(T, T), rows, T);  // sum of squared (scaled) jerks
 }
 
 QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, double qd_target,
@@ -75,11 +78,10 @@ QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, do
   if (static_cast<int>(out.size()) != T) return QpExit::kInvalidInput;
   // The last sample's position and velocity are the equalities: a target outside the limits is
   // infeasible as such (and would otherwise meet the limit rows the equalities replace).
+  const Interval qdd_end{std::max(qdd_target.lo, -limits.acceleration),
+                         std::min(qdd_target.hi, limits.acceleration)};
   if (q_target < limits.position_min || q_target > limits.position_max ||
-      std::abs(qd_target) > limits.velocity ||
-      Interval{std::max(qdd_target.lo, -limits.acceleration),
-               std::min(qdd_target.hi, limits.acceleration)}
-          .empty()) {
+      std::abs(qd_target) > limits.velocity || qdd_end.empty()) {
     return QpExit::kInfeasible;
   }
   const double h2 = h * h;
@@ -88,21 +90,19 @@ QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, do
     bl_(i) = -limits.jerk * h3;
     bu_(i) = limits.jerk * h3;
   }
-  // Each row's value is the sample minus the start state's free motion to it.
-  const auto free_q = [&](double t) { return start.q + t * start.qd + 0.5 * t * t * start.qdd; };
-  const auto free_qd = [&](double t) { return start.qd + t * start.qdd; };
-  const double t_end = T * h;
-  bl_(T) = bu_(T) = q_target - free_q(t_end);
-  bl_(T + 1) = bu_(T + 1) = h * (qd_target - free_qd(t_end));
-  bl_(T + 2) = h2 * (std::max(qdd_target.lo, -limits.acceleration) - start.qdd);
-  bu_(T + 2) = h2 * (std::min(qdd_target.hi, limits.acceleration) - start.qdd);
+  // Each row's value is the sample minus the start state's free motion (zero jerk) to it.
+  const JointSample end = AfterConstantJerk(start, 0.0, T * h);
+  bl_(T) = bu_(T) = q_target - end.q;
+  bl_(T + 1) = bu_(T + 1) = h * (qd_target - end.qd);
+  bl_(T + 2) = h2 * (qdd_end.lo - start.qdd);
+  bu_(T + 2) = h2 * (qdd_end.hi - start.qdd);
   for (int k = 1; k < T; ++k) {
     const int r = T + 3 + 3 * (k - 1);
-    const double t = k * h;
-    bl_(r) = limits.position_min - free_q(t);
-    bu_(r) = limits.position_max - free_q(t);
-    bl_(r + 1) = h * (-limits.velocity - free_qd(t));
-    bu_(r + 1) = h * (limits.velocity - free_qd(t));
+    const JointSample free = AfterConstantJerk(start, 0.0, k * h);
+    bl_(r) = limits.position_min - free.q;
+    bu_(r) = limits.position_max - free.q;
+    bl_(r + 1) = h * (-limits.velocity - free.qd);
+    bu_(r + 1) = h * (limits.velocity - free.qd);
     bl_(r + 2) = h2 * (-limits.acceleration - start.qdd);
     bu_(r + 2) = h2 * (limits.acceleration - start.qdd);
   }
@@ -114,9 +114,7 @@ QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, do
   for (int i = 0; i < T; ++i) {
     const double j = x(i) / h3;
     jerks_(i) = j;
-    s.q += h * s.qd + 0.5 * h2 * s.qdd + h3 / 6.0 * j;
-    s.qd += h * s.qdd + 0.5 * h2 * j;
-    s.qdd += h * j;
+    s = AfterConstantJerk(s, j, h);
     out[static_cast<std::size_t>(i)] = s;
   }
   return exit;

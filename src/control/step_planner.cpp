@@ -60,7 +60,6 @@ StepPlanner::StepPlanner(const robot::JointLimits& limits, int segments, double 
   const auto knots = static_cast<std::size_t>(path_knots());
   path_positions_.resize(knots * limits.joints.size());
   path_excursions_.resize(knots * limits.joints.size());
-  braking_state_.resize(limits.joints.size());
 }
 
 StepPlanner::StepPlanner(const robot::JointLimits& limits, int segments, double period)
@@ -69,11 +68,14 @@ StepPlanner::StepPlanner(const robot::JointLimits& limits, int segments, double 
     mappers_.emplace_back(joint, segments, period);
     planners_.emplace_back(segments, period);
   }
+  // The planners' primal tolerance is in their scaled jerks h^3 j (jerk_trajectory.hpp).
+  const double tolerance = planners_.front().solver().settings().primal_tolerance;
+  qdd_tolerance_ = tolerance / (period * period);
+  jerk_tolerance_ = tolerance / (period * period * period);
   const std::size_t n = limits.joints.size();
   setpoints_.resize(static_cast<std::size_t>(segments) * n);
   pending_.resize(setpoints_.size());
   scratch_.resize(static_cast<std::size_t>(segments));
-  terminal_.resize(n);
   targets_.resize(n);
   pending_targets_.resize(n);
 }
@@ -95,23 +97,19 @@ StepStatus StepPlanner::Plan(std::span<const JointSample> start, std::span<const
     const MapStatus mapped =
         mapper.Map(start[ju], action[ju], action[ju + static_cast<std::size_t>(n)], target);
     if (mapped != MapStatus::kOk) return StepStatus::kOutsideSafeSet;
-    // The QP may exceed an inactive bound by its primal tolerance (in h^2 qdd for this row):
-    // give it the interval shrunk by twice that, never so far as to lose the witness.
-    const double slack =
-        2.0 * planners_[ju].solver().settings().primal_tolerance / (period_ * period_);
-    const Interval qdd{std::min(target.qdd.lo + slack, target.witness_qdd),
-                       std::max(target.qdd.hi - slack, target.witness_qdd)};
+    // The QP may exceed an inactive bound by its tolerance: give it the interval shrunk by
+    // twice that, never so far as to lose the witness.
+    const Interval qdd{std::min(target.qdd.lo + 2.0 * qdd_tolerance_, target.witness_qdd),
+                       std::max(target.qdd.hi - 2.0 * qdd_tolerance_, target.witness_qdd)};
     const QpExit exit = planners_[ju].Plan(start[ju], target.q, target.qd, qdd,
                                            mapper.trajectory_limits(), scratch_, warm_start);
     qp_iterations_ += planners_[ju].solver().iterations();
     if (exit != QpExit::kOptimal) return StepStatus::kQpFailed;
     // The safety check of every setpoint before the plan can be accepted.
-    const double jerk_tolerance =
-        2.0 * planners_[ju].solver().settings().primal_tolerance / (period_ * period_ * period_);
     JointSample previous = start[ju];
     for (int k = 0; k < segments_; ++k) {
       const JointSample& s = scratch_[static_cast<std::size_t>(k)];
-      if (!WithinLimits(mapper.limits(), s, previous, period_, jerk_tolerance)) {
+      if (!WithinLimits(mapper.limits(), s, previous, period_, 2.0 * jerk_tolerance_)) {
         return StepStatus::kLimitViolation;
       }
       previous = s;
@@ -120,10 +118,9 @@ StepStatus StepPlanner::Plan(std::span<const JointSample> start, std::span<const
   }
   collision_check_ = {};
   if (checker_ && !CheckCollisions(start)) return StepStatus::kCollision;
-  std::copy(pending_.begin(), pending_.end(), setpoints_.begin());
-  std::copy(pending_targets_.begin(), pending_targets_.end(), targets_.begin());
-  for (int j = 0; j < n; ++j)
-    terminal_[static_cast<std::size_t>(j)] = setpoint(segments_, j);
+  // Accepted: the plan being made becomes the plan (the old one's storage is the next scratch).
+  std::swap(pending_, setpoints_);
+  std::swap(pending_targets_, targets_);
   return StepStatus::kOk;
 }
 
@@ -141,32 +138,31 @@ bool StepPlanner::CheckCollisions(std::span<const JointSample> start) {
     path_excursions_[i] = stray;
   };
   // The start and the plan's samples, 1 ms apart (the jerk of the stretch from sample k is the
-  // difference of the accelerations).
+  // difference of the accelerations); the plan's last sample starts the braking.
+  const auto plan_sample = [&](int k, int j) -> const JointSample& {  // k = 0 .. T
+    return k == 0 ? start[static_cast<std::size_t>(j)]
+                  : pending_[static_cast<std::size_t>((k - 1) * n + j)];
+  };
   for (int j = 0; j < n; ++j) {
     const double jerk_limit = mappers_[static_cast<std::size_t>(j)].limits().jerk;
-    for (int k = 0; k <= segments_; ++k) {
-      const JointSample& s = k == 0 ? start[static_cast<std::size_t>(j)]
-                                    : pending_[static_cast<std::size_t>((k - 1) * n + j)];
-      put(k, j, s.q, k < segments_ ? excursion(s, jerk_limit, h) : 0.0);
+    for (int k = 0; k < segments_; ++k) {
+      const JointSample& s = plan_sample(k, j);
+      put(k, j, s.q, excursion(s, jerk_limit, h));
     }
-    braking_state_[static_cast<std::size_t>(j)] =
-        pending_[static_cast<std::size_t>((segments_ - 1) * n + j)];
   }
   // The braking from the plan's end (its jerk is constant over each horizon); the last knot's
   // excursion bounds all the braking after it.
   for (int j = 0; j < n; ++j) {
     const JointActionMapper& mapper = mappers_[static_cast<std::size_t>(j)];
-    JointSample s = braking_state_[static_cast<std::size_t>(j)];
-    int knot = segments_;  // the plan's last sample starts the braking
+    JointSample s = plan_sample(segments_, j);
+    int knot = segments_;
     for (int horizon = 0; horizon < kBrakingHorizons; ++horizon) {
       const double jerk = mapper.BrakingJerk(s);
       const int periods = horizon < kFineBrakingHorizons ? 1 : kCoarseKnotPeriods;
       const double dt = periods * h;
       for (int m = 0; m < segments_ / periods; ++m) {
         put(knot++, j, s.q, excursion(s, jerk, dt));
-        s.q += dt * s.qd + 0.5 * dt * dt * s.qdd + dt * dt * dt / 6.0 * jerk;
-        s.qd += dt * s.qdd + 0.5 * dt * dt * jerk;
-        s.qdd += dt * jerk;
+        s = AfterConstantJerk(s, jerk, dt);
       }
     }
     put(knot, j, s.q, mapper.BrakingExcursion(s) + mapper.limits().acceleration * h * h);
@@ -181,8 +177,8 @@ int StepPlanner::path_knots() const {
 }
 
 bool StepPlanner::Braking(int joint, std::span<JointSample> out) const {
-  return mappers_[static_cast<std::size_t>(joint)].Brake(terminal_[static_cast<std::size_t>(joint)],
-                                                         out);
+  return mappers_[static_cast<std::size_t>(joint)].Brake(
+      terminal()[static_cast<std::size_t>(joint)], out);
 }
 
 }  // namespace ace::control

@@ -80,9 +80,9 @@ SimConfig ParseSimConfig(const core::ConfigNode& sim, const SensorModelsConfig& 
   const core::ConfigNode episode = sim.Child("episode");
   c.episode.max_duration = episode.Number("max_duration", NumberRange::Positive(600.0), "s");
   c.episode.pass_margin = episode.Number("pass_margin", NumberRange::Closed(-1.0, 3.0), "m");
-  const double latency = std::max(sensors.ball_position.latency_max, sensors.spin.latency_max);
-  c.episode.gap = episode.Number("gap", NumberRange::Closed(latency, 60.0),
-                                 "s (at least every sensor's latency_max)");
+  c.episode.gap = episode.Number("gap", NumberRange::Closed(MinimumEpisodeGap(sensors), 60.0),
+                                 "s (at least every sensor's latency_max and the spin "
+                                 "contact_blackout)");
   episode.ExpectNoOtherKeys();
 
   const core::ConfigNode reward = sim.Child("reward");

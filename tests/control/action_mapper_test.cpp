@@ -60,10 +60,16 @@ TEST(ActionMapper, SafeSetSizesForTheDefaultLimits) {
     EXPECT_LT(mapper.BrakingDistance(l.velocity), 0.5 * (l.position_max - l.position_min));
     EXPECT_GT(mapper.velocity_acceleration_constraints(), 3);
     EXPECT_GT(mapper.position_constraints(), 2);
-    std::printf("%s rho %.2f k (%.4g, %.4g) |S_va| %d |S_q| %d braking distance at V %.4f\n",
+    // The price of the linear braking law: the room it needs from full speed against the
+    // time-optimal S-curve's (docs/control.md tabulates these lines).
+    const double optimal = control::JointConstraintSet(l).StoppingDistance(l.velocity);
+    EXPECT_GT(mapper.BrakingDistance(l.velocity), optimal);
+    EXPECT_LT(mapper.BrakingDistance(l.velocity), 1.7 * optimal);
+    std::printf("%s rho %.2f k (%.4g, %.4g) |S_va| %d |S_q| %d braking distance at V %.4f, "
+                "time-optimal %.4f\n",
                 l.name.c_str(), mapper.braking_pole(), mapper.gain_velocity(),
                 mapper.gain_acceleration(), mapper.velocity_acceleration_constraints(),
-                mapper.position_constraints(), mapper.BrakingDistance(l.velocity));
+                mapper.position_constraints(), mapper.BrakingDistance(l.velocity), optimal);
   }
 }
 

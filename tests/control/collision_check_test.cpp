@@ -14,6 +14,7 @@
 #include "ace/control/step_planner.hpp"
 #include "ace/core/config.hpp"
 #include "ace/core/random.hpp"
+#include "allocation_counter.hpp"
 #include "control_test_support.hpp"
 #include "test_scale.hpp"
 
@@ -178,6 +179,26 @@ TEST(StepPlannerCollision, AcceptedPlansAndTheirBrakingKeepTheMargin) {
   }
   EXPECT_GT(accepted, kSweepDivisor > 1 ? 10 : 60);
   EXPECT_GT(refused, 0);
+}
+
+}  // namespace
+}  // namespace ace::test
+
+namespace ace::test {
+namespace {
+
+TEST(StepPlannerCollision, PlanWithTheCollisionCheckDoesNotAllocate) {
+  const robot::CollisionModel model(kUrdf, kGeometry);
+  control::StepPlanner planner(DefaultLimits(), 32, 0.001, model, 0.005);
+  std::vector<JointSample> start;
+  for (const double q : kReady) start.push_back({q, 0.0, 0.0});
+  std::vector<double> action(16, 0.2);
+  ASSERT_EQ(planner.Plan(start, action), control::StepStatus::kOk);  // warm-up
+  const std::uint64_t before = AllocationCount();
+  const control::StepStatus status = planner.Plan(start, action);
+  EXPECT_EQ(AllocationCount(), before);
+  EXPECT_EQ(status, control::StepStatus::kOk);
+  EXPECT_GE(planner.collision_check().queries, 1);
 }
 
 }  // namespace

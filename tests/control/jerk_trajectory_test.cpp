@@ -4,6 +4,7 @@
 #include "ace/control/jerk_trajectory.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -117,22 +118,55 @@ TEST(JerkTrajectory, EveryLimitHoldsAtEverySampleOnReachableTargets) {
   EXPECT_GT(active, accepted / 4);  // limits were really in play
 }
 
-TEST(JerkTrajectory, ConsecutivePlansJoinAndWarmStartsAreShort) {
-  JerkTrajectoryPlanner planner(kSegments, kPeriod);
-  const JointTrajectoryLimits limits{-2.0, 2.0, 4.0, 40.0, 2000.0};
-  std::vector<JointSample> out(kSegments);
-  // Starting on the moving target (from rest it could not be caught: q_T <= T qd_T from rest).
-  JointSample start{0.0, 0.05 * 0.2 / 0.032, 0.0};
-  int iterations = 0;
-  for (int step = 0; step < 50; ++step) {
-    // A target moving like 0.05 sin(w t) sampled every 32 ms, with its velocity.
-    const double target = 0.05 * std::sin(0.2 * (step + 1));
-    const double velocity = 0.05 * 0.2 * std::cos(0.2 * (step + 1)) / 0.032;
-    ASSERT_EQ(planner.Plan(start, target, velocity, limits, out), QpExit::kOptimal) << step;
-    if (step > 0) iterations += planner.solver().iterations();
-    start = out.back();  // the terminal state starts the next problem
+// A reachable target that puts the jerk bounds in play: where a bang-bang jerk sequence
+// (`pattern`: the sign of +-j_max per block of 4 segments) takes the joint from the plan's start,
+// so the plan to it is feasible and its minimum-jerk solution leans on the bounds.
+// Also where the next plan starts: from rest again once the chain drifts towards the limits.
+JointSample NextStart(const JointSample& end) {
+  const bool drifted = std::abs(end.q) > 1.0 || std::abs(end.qd) > 2.0 || std::abs(end.qdd) > 20.0;
+  return drifted ? JointSample{0.0, 0.0, 0.0} : end;
+}
+
+JointSample BangBangTarget(const JointSample& start, double jerk, unsigned pattern) {
+  JointSample s = start;
+  for (int i = 0; i < kSegments; ++i) {
+    const double j = (pattern >> (i / 4)) & 1u ? jerk : -jerk;
+    s = control::AfterConstantJerk(s, j, kPeriod);
   }
-  EXPECT_LT(iterations, 49 * 6);
+  return s;
+}
+
+// Chained plans to bang-bang targets. With one pattern throughout the problems change little
+// from plan to plan (as a steady policy's would): the warm start must pay, and give the cold
+// solve's optimum. (With a new pattern each plan it costs more iterations than it saves:
+// docs/performance.md, BM_ControlStepJumpingWarm.)
+TEST(JerkTrajectory, ConsecutivePlansJoinAndWarmStartsAreShort) {
+  JerkTrajectoryPlanner warm(kSegments, kPeriod);
+  JerkTrajectoryPlanner cold(kSegments, kPeriod);
+  const JointTrajectoryLimits limits{-2.0, 2.0, 4.0, 40.0, 150.0};
+  std::vector<JointSample> out(kSegments), cold_out(kSegments);
+  JointSample start{0.0, 0.0, 0.0};
+  int warm_iterations = 0, cold_iterations = 0, active = 0;
+  for (int step = 1; step <= 50; ++step) {
+    const JointSample target = BangBangTarget(start, limits.jerk, 0b00111100u);
+    ASSERT_EQ(warm.Plan(start, target.q, target.qd, limits, out, true), QpExit::kOptimal) << step;
+    ASSERT_EQ(cold.Plan(start, target.q, target.qd, limits, cold_out, false), QpExit::kOptimal);
+    // The same optimum either way, and the plan starts where the previous one ended.
+    EXPECT_LT((warm.jerks() - cold.jerks()).lpNorm<Eigen::Infinity>(), 1e-6 * limits.jerk);
+    const JointSample first = control::AfterConstantJerk(start, warm.jerks()(0), kPeriod);
+    EXPECT_DOUBLE_EQ(out.front().q, first.q);
+    EXPECT_DOUBLE_EQ(out.front().qdd, first.qdd);
+    if (step > 1) {
+      warm_iterations += warm.solver().iterations();
+      cold_iterations += cold.solver().iterations();
+    }
+    active += cold.solver().working_set().size() > 2;
+    start = NextStart(out.back());  // the terminal state starts the next problem
+  }
+  EXPECT_GT(active, 40);  // the jerk bounds were in play
+  EXPECT_LT(warm_iterations, cold_iterations / 2);
+  std::printf("warm %d cold %d iterations, %d of 50 plans with active bounds\n", warm_iterations,
+              cold_iterations, active);
 }
 
 TEST(JerkTrajectory, UnreachableTargetsAreInfeasible) {
@@ -150,15 +184,19 @@ TEST(JerkTrajectory, UnreachableTargetsAreInfeasible) {
 
 TEST(JerkTrajectory, PlanningDoesNotAllocate) {
   JerkTrajectoryPlanner planner(kSegments, kPeriod);
-  const JointTrajectoryLimits limits{-2.0, 2.0, 4.0, 40.0, 2000.0};
+  const JointTrajectoryLimits limits{-2.0, 2.0, 4.0, 40.0, 150.0};
   std::vector<JointSample> out(kSegments);
   JointSample start{0.0, 0.0, 0.0};
+  int optimal = 0;
   const std::uint64_t before = AllocationCount();
-  for (int step = 0; step < 100; ++step) {
-    planner.Plan(start, 0.3 * std::sin(0.1 * step), 0.0, limits, out, step % 2 == 0);
-    start = out.back();
+  for (unsigned step = 0; step < 100; ++step) {
+    const JointSample target = BangBangTarget(start, limits.jerk, step * 37u);
+    optimal +=
+        planner.Plan(start, target.q, target.qd, limits, out, step % 2 == 0) == QpExit::kOptimal;
+    start = NextStart(out.back());
   }
   EXPECT_EQ(AllocationCount(), before);
+  EXPECT_EQ(optimal, 100);  // every plan went the whole way, samples included
 }
 
 }  // namespace

@@ -316,6 +316,15 @@ TEST(Simulator, SameSeedAndConfigReproduceEveryEpisodeBitForBit) {
 TEST(SimConfig, GapShorterThanALatencyAndOffGridPeriodsAreRefused) {
   EXPECT_THAT([] { LoadSimTestConfig({"sim.episode.gap=0.01"}); },
               ::testing::ThrowsMessage<core::ConfigError>(::testing::HasSubstr("sim.episode.gap")));
+  // Longer than every latency (spin's cut to 25 ms) but shorter than the spin's 30 ms contact
+  // blackout: refused when the configuration is read, not only when a simulator is built.
+  EXPECT_NO_THROW(
+      LoadSimTestConfig({"sim.sensors.spin.latency_max=0.025", "sim.episode.gap=0.03"}));
+  EXPECT_THAT(
+      [] {
+        LoadSimTestConfig({"sim.sensors.spin.latency_max=0.025", "sim.episode.gap=0.027"});
+      },
+      ::testing::ThrowsMessage<core::ConfigError>(::testing::HasSubstr("sim.episode.gap")));
   const SimTestConfig off_grid = LoadSimTestConfig({"sim.sensors.ball_position.period=0.0055"});
   EXPECT_THAT([&] { MakeSimulator(off_grid); },
               ::testing::ThrowsMessage<core::ConfigError>(

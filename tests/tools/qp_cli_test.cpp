@@ -1,6 +1,7 @@
 // `ace-tool qp solve|bench` on JSON problem files, through the shell.
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -69,8 +70,47 @@ TEST(QpCli, DegenerateProblemsFoundByTheStressReviewAreOptimal) {
        {"degenerate_807", "degenerate_1740", "degenerate_8448", "degenerate_18141"}) {
     const std::string file = std::string(ACE_SOURCE_DIR) + "/tests/data/qp/" + name + ".json";
     const ToolResult r = RunTool("qp solve " + file);
-    EXPECT_EQ(r.status, 0) << name << ": " << r.out << r.err;
+    ASSERT_EQ(r.status, 0) << name << ": " << r.out << r.err;
     EXPECT_THAT(r.out, HasSubstr("\"exit\":\"optimal\"")) << name;
+    // And the x it prints is feasible for the file's constraints and stationary:
+    // H x + f + C' y = 0 with C = [I_ms 0; A].
+    const nlohmann::json problem = nlohmann::json::parse(ReadText(file));
+    const nlohmann::json answer = nlohmann::json::parse(r.out);
+    const auto& x = answer["x"];
+    const auto& y = answer["y"];
+    const std::size_t n = x.size();
+    const int ms = problem.value("ms", 0);
+    const auto& A = problem["A"];
+    std::vector<double> row_values;  // C x
+    for (int i = 0; i < ms; ++i)
+      row_values.push_back(x[static_cast<std::size_t>(i)].get<double>());
+    for (const auto& row : A) {
+      double v = 0.0;
+      for (std::size_t c = 0; c < n; ++c)
+        v += row[c].get<double>() * x[c].get<double>();
+      row_values.push_back(v);
+    }
+    for (std::size_t i = 0; i < row_values.size(); ++i) {
+      const auto& lo = problem["bl"][i];
+      const auto& hi = problem["bu"][i];
+      if (!lo.is_null()) {
+        EXPECT_GE(row_values[i], lo.get<double>() - 1e-7) << name << " row " << i;
+      }
+      if (!hi.is_null()) {
+        EXPECT_LE(row_values[i], hi.get<double>() + 1e-7) << name << " row " << i;
+      }
+    }
+    for (std::size_t c = 0; c < n; ++c) {
+      double g = problem["f"][c].get<double>();
+      for (std::size_t k = 0; k < n; ++k) {
+        g += problem["H"][c][k].get<double>() * x[k].get<double>();
+      }
+      if (static_cast<int>(c) < ms) g += y[c].get<double>();
+      for (std::size_t row = 0; row < A.size(); ++row) {
+        g += A[row][c].get<double>() * y[static_cast<std::size_t>(ms) + row].get<double>();
+      }
+      EXPECT_NEAR(g, 0.0, 1e-6) << name << " stationarity " << c;
+    }
   }
 }
 

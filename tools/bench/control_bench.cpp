@@ -63,17 +63,19 @@ void BM_QpRandomDenseCold(benchmark::State& state) {
   const auto problems = RandomProblems(20, 40, 64);
   ace::control::QpSolver solver(20, 40);
   std::size_t k = 0;
-  std::int64_t iterations = 0;
+  std::int64_t iterations = 0, active = 0;
   for (auto _ : state) {
     const Problem& p = problems[k];
     solver.Setup(p.H, p.A, 0);
     const ace::control::QpExit exit = solver.Solve(p.f, p.bl, p.bu);
     benchmark::DoNotOptimize(exit);
     iterations += solver.iterations();
+    active += static_cast<std::int64_t>(solver.working_set().size());
     k = (k + 1) % problems.size();
   }
   state.counters["iterations"] =
       static_cast<double>(iterations) / static_cast<double>(state.iterations());
+  state.counters["active"] = static_cast<double>(active) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_QpRandomDenseCold);
 
@@ -156,9 +158,11 @@ void RunControlSteps(benchmark::State& state, bool smooth, bool warm, bool colli
   const std::string source = ACE_SOURCE_DIR;
   const ace::robot::CollisionModel model(source + "/config/robot/ace.urdf",
                                          source + "/config/robot/collision.yaml");
+  const int segments = ace::control::kPolicyHorizonSegments;
+  const double period = config.joint_dynamics.command_period;
   ace::control::StepPlanner planner =
-      collision ? ace::control::StepPlanner(config.joint_limits, 32, 0.001, model, 0.005)
-                : ace::control::StepPlanner(config.joint_limits, 32, 0.001);
+      collision ? ace::control::StepPlanner(config.joint_limits, segments, period, model, 0.005)
+                : ace::control::StepPlanner(config.joint_limits, segments, period);
   const int n = planner.joints();
   const auto width = static_cast<std::size_t>(2 * n);
   ace::core::Rng rng(2026);

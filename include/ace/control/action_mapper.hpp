@@ -146,6 +146,8 @@ class JointActionMapper {
   // S for the pole rho, from every `stride`-th braking sample of each horizon (1: all of them,
   // as S must be; more only to rank candidate poles quickly).
   SafeSet BuildSafeSet(double rho, int stride) const;
+  // |qd| and |qdd| below 1e-9 of their limits.
+  bool AtRest(const JointSample& x) const;
 
   robot::JointLimit limits_;
   int segments_;
@@ -154,6 +156,8 @@ class JointActionMapper {
   double half_;     // T h / 2, the length of each witness piece
   double rho_ = 0.0;
   Eigen::Vector2d k_ = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d closed_loop_;            // (qd, qdd) over one horizon of braking
+  Eigen::Matrix2d witness_from_terminal_;  // G^-1: terminal (q, qd) offset to u = (j1, j2) / J
   std::vector<Eigen::Vector2d> va_;
   // The position coefficients c: q + c . (qd, qdd) over every braking sample is within the range
   // when q + max_c c . x <= position_max and q - max_c (-c) . x >= position_min.

@@ -21,6 +21,12 @@ struct JointSample {
   double qdd = 0.0;
 };
 
+// The state `dt` seconds after s under the constant jerk `jerk` (exact).
+inline JointSample AfterConstantJerk(const JointSample& s, double jerk, double dt) {
+  return {s.q + dt * s.qd + 0.5 * dt * dt * s.qdd + dt * dt * dt / 6.0 * jerk,
+          s.qd + dt * s.qdd + 0.5 * dt * dt * jerk, s.qdd + dt * jerk};
+}
+
 struct JointTrajectoryLimits {
   double position_min = 0.0;
   double position_max = 0.0;
@@ -61,11 +67,7 @@ class JerkTrajectoryPlanner {
   int segments_;
   double period_;
   QpSolver solver_;
-  // Constraint rows in the scaled jerks x = h^3 j: the terminal position and h times the terminal
-  // velocity (equalities), h^2 times the terminal acceleration (an interval, free by default),
-  // then for each sample before the last the position, h times the
-  // velocity and h^2 times the acceleration; the jerks' own bounds are simple bounds on x.
-  Eigen::MatrixXd rows_;
+  // The simple bounds of the scaled jerks x = h^3 j, then the rows (jerk_trajectory.cpp).
   Eigen::VectorXd f_, bl_, bu_;
   Eigen::VectorXd jerks_;
 };

@@ -67,7 +67,10 @@ class StepPlanner {
   const JointSample& setpoint(int k, int joint) const {
     return setpoints_[static_cast<std::size_t>((k - 1) * joints() + joint)];
   }
-  std::span<const JointSample> terminal() const { return terminal_; }
+  // The last accepted plan's terminal state, one per joint (its last sample).
+  std::span<const JointSample> terminal() const {
+    return std::span<const JointSample>(setpoints_).last(static_cast<std::size_t>(joints()));
+  }
   std::span<const MappedTarget> targets() const { return targets_; }
   // The QP iterations of the last Plan(), all joints together (a diagnostic).
   int qp_iterations() const { return qp_iterations_; }
@@ -92,18 +95,18 @@ class StepPlanner {
   std::vector<JerkTrajectoryPlanner> planners_;
   std::vector<JointSample> setpoints_;  // T x N, sample-major
   std::vector<JointSample> scratch_;    // one joint's T samples
-  std::vector<JointSample> terminal_;
   std::vector<MappedTarget> targets_;
   std::vector<MappedTarget> pending_targets_;
   std::vector<JointSample> pending_;  // T x N of the plan being made
   int qp_iterations_ = 0;
+  double qdd_tolerance_ = 0.0;   // the QP's tolerance in acceleration [../s^2]
+  double jerk_tolerance_ = 0.0;  // and in jerk [../s^3]
   // The collision check: the path (start, T samples, then the braking at knots) as knot-major
   // positions and excursion bounds.
   bool CheckCollisions(std::span<const JointSample> start);
   std::unique_ptr<PathCollisionChecker> checker_;
   std::vector<double> path_positions_;
   std::vector<double> path_excursions_;
-  std::vector<JointSample> braking_state_;
   CollisionCheckResult collision_check_;
 };
 
