@@ -282,9 +282,6 @@ JointActionMapper::JointActionMapper(const robot::JointLimit& limits, int segmen
   SafeSet best = BuildSafeSet(best_rho, 1);
   rho_ = best_rho;
   k_ = best.k;
-  const double ts = horizon_;
-  closed_loop_ << 1.0 - k_(0) * ts * ts / 2.0, ts - k_(1) * ts * ts / 2.0, -k_(0) * ts,
-      1.0 - k_(1) * ts;
   // The terminal (q, qd) of the witness u = (j1, j2) / J is free motion + G u.
   const double J = limits_.jerk;
   Eigen::Matrix2d terminal;
@@ -627,11 +624,6 @@ Interval JointActionMapper::SafeAccelerations(double q, double qd) const {
   return range;
 }
 
-double JointActionMapper::BrakingExcursion(const JointSample& x) const {
-  const Eigen::Vector2d w(x.qd, x.qdd);
-  return std::max(position_.Max(w), position_.Max(-w));  // c = 0 is a point: both are >= 0
-}
-
 double JointActionMapper::BrakingDistance(double qd) const {
   return position_.Max(Eigen::Vector2d(std::abs(qd), 0.0));
 }
@@ -639,16 +631,6 @@ double JointActionMapper::BrakingDistance(double qd) const {
 bool JointActionMapper::AtRest(const JointSample& x) const {
   return std::abs(x.qd) < kRest * limits_.velocity &&
          std::abs(x.qdd) < kRest * limits_.acceleration;
-}
-
-int JointActionMapper::BrakingSamples(const JointSample& x, int max_samples) const {
-  Eigen::Vector2d state(x.qd, x.qdd);
-  int samples = 0;
-  while (samples < max_samples && !AtRest({0.0, state(0), state(1)})) {
-    state = closed_loop_ * state;
-    samples += segments_;
-  }
-  return std::min(samples, max_samples);
 }
 
 bool JointActionMapper::Brake(const JointSample& x, std::span<JointSample> out) const {

@@ -41,6 +41,8 @@ const char* ToString(StepStatus status) {
       return "limit_violation";
     case StepStatus::kCollision:
       return "collision";
+    case StepStatus::kResetInfeasible:
+      return "reset_infeasible";
   }
   return "unknown";
 }
@@ -48,23 +50,26 @@ const char* ToString(StepStatus status) {
 StepPlanner::StepPlanner(const robot::JointLimits& limits, int segments, double period,
                          const robot::CollisionModel& model, double margin)
     : StepPlanner(limits, segments, period) {
-  if (segments % kCoarseKnotPeriods != 0) {
-    throw std::invalid_argument("StepPlanner: the horizon must be a multiple of the braking knots");
-  }
   std::vector<double> lower, upper;
   for (const auto& joint : limits.joints) {
     lower.push_back(joint.position_min);
     upper.push_back(joint.position_max);
   }
   checker_ = std::make_unique<PathCollisionChecker>(model, lower, upper, margin);
-  const auto knots = static_cast<std::size_t>(path_knots());
+  reset_knots_.resize(static_cast<std::size_t>(max_reset_knots_));
+  const auto knots = static_cast<std::size_t>(max_path_knots());
   path_positions_.resize(knots * limits.joints.size());
   path_excursions_.resize(knots * limits.joints.size());
 }
 
 StepPlanner::StepPlanner(const robot::JointLimits& limits, int segments, double period)
-    : segments_(segments), period_(period) {
+    : segments_(segments),
+      period_(period),
+      reset_(limits.size()),
+      pending_reset_(limits.size()),
+      limits_(limits) {
   for (const auto& joint : limits.joints) {
+    reset_configuration_.push_back(0.5 * (joint.position_min + joint.position_max));
     mappers_.emplace_back(joint, segments, period);
     planners_.emplace_back(segments, period);
   }
@@ -78,6 +83,21 @@ StepPlanner::StepPlanner(const robot::JointLimits& limits, int segments, double 
   scratch_.resize(static_cast<std::size_t>(segments));
   targets_.resize(n);
   pending_targets_.resize(n);
+  double longest = 0.0;
+  for (const auto& joint : limits.joints)
+    longest = std::max(longest, MaxResetDuration(joint));
+  // Knots 0 .. K of the reset, K stretches of kResetKnotPeriods covering the longest.
+  max_reset_knots_ = static_cast<int>(std::ceil(longest / (kResetKnotPeriods * period))) + 2;
+}
+
+bool StepPlanner::SetResetConfiguration(std::span<const double> q) {
+  if (q.size() != reset_configuration_.size()) return false;
+  for (std::size_t j = 0; j < q.size(); ++j) {
+    const robot::JointLimit& l = limits_.joints[j];
+    if (!(q[j] >= l.position_min && q[j] <= l.position_max)) return false;
+  }
+  std::copy(q.begin(), q.end(), reset_configuration_.begin());
+  return true;
 }
 
 StepStatus StepPlanner::Plan(std::span<const JointSample> start, std::span<const double> action,
@@ -116,12 +136,25 @@ StepStatus StepPlanner::Plan(std::span<const JointSample> start, std::span<const
       pending_[static_cast<std::size_t>(k * n + j)] = s;
     }
   }
+  const std::span<const JointSample> terminal =
+      std::span<const JointSample>(pending_).last(static_cast<std::size_t>(n));
+  // (A reset longer than MaxResetDuration would be a bug; the check could not cover it.)
+  if (!pending_reset_.Plan(terminal, reset_configuration_, limits_, period_) ||
+      ResetKnots(pending_reset_) > max_reset_knots_) {
+    return StepStatus::kResetInfeasible;
+  }
   collision_check_ = {};
   if (checker_ && !CheckCollisions(start)) return StepStatus::kCollision;
   // Accepted: the plan being made becomes the plan (the old one's storage is the next scratch).
   std::swap(pending_, setpoints_);
   std::swap(pending_targets_, targets_);
+  std::swap(pending_reset_, reset_);
+  has_plan_ = true;
   return StepStatus::kOk;
+}
+
+int StepPlanner::ResetKnots(const ResetTrajectory& reset) const {
+  return static_cast<int>(std::ceil(reset.duration() / (kResetKnotPeriods * period_))) + 1;
 }
 
 bool StepPlanner::CheckCollisions(std::span<const JointSample> start) {
@@ -137,48 +170,34 @@ bool StepPlanner::CheckCollisions(std::span<const JointSample> start) {
     path_positions_[i] = q;
     path_excursions_[i] = stray;
   };
-  // The start and the plan's samples, 1 ms apart (the jerk of the stretch from sample k is the
-  // difference of the accelerations); the plan's last sample starts the braking.
-  const auto plan_sample = [&](int k, int j) -> const JointSample& {  // k = 0 .. T
-    return k == 0 ? start[static_cast<std::size_t>(j)]
-                  : pending_[static_cast<std::size_t>((k - 1) * n + j)];
-  };
+  // The start and the plan's samples, a period apart (the jerk of the stretch from sample k is
+  // the difference of the accelerations); the plan's last sample starts the reset.
   for (int j = 0; j < n; ++j) {
     const double jerk_limit = mappers_[static_cast<std::size_t>(j)].limits().jerk;
     for (int k = 0; k < segments_; ++k) {
-      const JointSample& s = plan_sample(k, j);
+      const JointSample& s = k == 0 ? start[static_cast<std::size_t>(j)]
+                                    : pending_[static_cast<std::size_t>((k - 1) * n + j)];
       put(k, j, s.q, excursion(s, jerk_limit, h));
     }
   }
-  // The braking from the plan's end (its jerk is constant over each horizon); the last knot's
-  // excursion bounds all the braking after it.
+  // The reset at its knots, kResetKnotPeriods apart until every joint is at rest; the last
+  // knot is at rest at the reset configuration, where nothing strays.
+  const double dt = kResetKnotPeriods * h;
+  const int reset_knots = ResetKnots(pending_reset_);
   for (int j = 0; j < n; ++j) {
-    const JointActionMapper& mapper = mappers_[static_cast<std::size_t>(j)];
-    JointSample s = plan_sample(segments_, j);
-    int knot = segments_;
-    for (int horizon = 0; horizon < kBrakingHorizons; ++horizon) {
-      const double jerk = mapper.BrakingJerk(s);
-      const int periods = horizon < kFineBrakingHorizons ? 1 : kCoarseKnotPeriods;
-      const double dt = periods * h;
-      for (int m = 0; m < segments_ / periods; ++m) {
-        put(knot++, j, s.q, excursion(s, jerk, dt));
-        s = AfterConstantJerk(s, jerk, dt);
-      }
+    const JointReset& reset = pending_reset_.joint(static_cast<std::size_t>(j));
+    const double jerk_limit = mappers_[static_cast<std::size_t>(j)].limits().jerk;
+    const std::span<JointSample> knots =
+        std::span<JointSample>(reset_knots_).first(static_cast<std::size_t>(reset_knots));
+    knots[0] = reset.start();
+    reset.Sample(dt, knots.subspan(1));
+    for (int i = 0; i < reset_knots; ++i) {
+      const JointSample& s = knots[static_cast<std::size_t>(i)];
+      put(segments_ + i, j, s.q, i + 1 < reset_knots ? excursion(s, jerk_limit, dt) : 0.0);
     }
-    put(knot, j, s.q, mapper.BrakingExcursion(s) + mapper.limits().acceleration * h * h);
   }
-  collision_check_ = checker_->Check(path_positions_, path_excursions_, path_knots());
+  collision_check_ = checker_->Check(path_positions_, path_excursions_, segments_ + reset_knots);
   return collision_check_.verdict == CollisionVerdict::kClear;
-}
-
-int StepPlanner::path_knots() const {
-  return segments_ + 1 + kFineBrakingHorizons * segments_ +
-         (kBrakingHorizons - kFineBrakingHorizons) * (segments_ / kCoarseKnotPeriods);
-}
-
-bool StepPlanner::Braking(int joint, std::span<JointSample> out) const {
-  return mappers_[static_cast<std::size_t>(joint)].Brake(
-      terminal()[static_cast<std::size_t>(joint)], out);
 }
 
 }  // namespace ace::control

@@ -1,7 +1,7 @@
 // The collision check of planned paths on the default robot: a path into the table is refused
 // before it gets there, a path the check clears keeps the margin everywhere (dense sampling,
 // independent of the certificate), far from everything one query suffices; and the step
-// planner with the check accepts only plans whose setpoints and braking keep the margin.
+// planner with the check accepts only plans whose setpoints and reset keep the margin.
 #include "ace/control/collision_check.hpp"
 
 #include <algorithm>
@@ -131,17 +131,17 @@ TEST(PathCollisionCheck, OneQuerySufficesFarFromEverything) {
 }
 
 // Chained plans from the ready pose with random actions: every accepted plan's setpoints and
-// braking keep the margin at every 1 ms sample (checked densely, query by query); plans that
-// would not are refused, and the robot then carries on from where it is.
-TEST(StepPlannerCollision, AcceptedPlansAndTheirBrakingKeepTheMargin) {
+// reset to the ready pose keep the margin at every 1 ms sample (checked densely, query by
+// query); plans that would not are refused, and the run ends (the robot would reset).
+TEST(StepPlannerCollision, AcceptedPlansAndTheirResetsKeepTheMargin) {
   const robot::CollisionModel model(kUrdf, kGeometry);
   const double margin = 0.005;
   control::StepPlanner planner(DefaultLimits(), 32, 0.001, model, margin);
+  ASSERT_TRUE(planner.SetResetConfiguration(kReady));
   const int n = planner.joints();
   core::Rng rng(43);
   std::vector<JointSample> state(static_cast<std::size_t>(n));
   std::vector<double> action(static_cast<std::size_t>(2 * n));
-  std::vector<JointSample> braking(400);
   Eigen::VectorXd q(n);
   int accepted = 0;
   int refused = 0;
@@ -154,7 +154,7 @@ TEST(StepPlannerCollision, AcceptedPlansAndTheirBrakingKeepTheMargin) {
       const control::StepStatus status = planner.Plan(state, action);
       if (status == control::StepStatus::kCollision) {
         ++refused;
-        break;  // the robot would brake; start the next run
+        break;  // the robot would reset; start the next run
       }
       ASSERT_EQ(status, control::StepStatus::kOk);
       ++accepted;
@@ -163,15 +163,11 @@ TEST(StepPlannerCollision, AcceptedPlansAndTheirBrakingKeepTheMargin) {
           q(j) = planner.setpoint(k, j).q;
         ASSERT_GT(model.MinimumDistance(q).distance, margin) << run << " step " << step;
       }
-      std::vector<std::vector<JointSample>> paths(static_cast<std::size_t>(n));
-      for (int j = 0; j < n; ++j) {
-        paths[static_cast<std::size_t>(j)].resize(braking.size());
-        planner.Braking(j, paths[static_cast<std::size_t>(j)]);
-      }
-      for (std::size_t k = 0; k < braking.size(); ++k) {
+      const double reset_end = planner.reset().duration();
+      for (double t = 0.001; t < reset_end + 0.001; t += 0.001) {
         for (int j = 0; j < n; ++j)
-          q(j) = paths[static_cast<std::size_t>(j)][k].q;
-        ASSERT_GT(model.MinimumDistance(q).distance, margin) << run << " braking sample " << k;
+          q(j) = planner.reset().joint(static_cast<std::size_t>(j)).At(t).q;
+        ASSERT_GT(model.MinimumDistance(q).distance, margin) << run << " reset at " << t;
       }
       for (int j = 0; j < n; ++j)
         state[static_cast<std::size_t>(j)] = planner.terminal()[static_cast<std::size_t>(j)];
@@ -191,7 +187,8 @@ TEST(StepPlannerCollision, PlanWithTheCollisionCheckDoesNotAllocate) {
   const robot::CollisionModel model(kUrdf, kGeometry);
   control::StepPlanner planner(DefaultLimits(), 32, 0.001, model, 0.005);
   std::vector<JointSample> start;
-  for (const double q : kReady) start.push_back({q, 0.0, 0.0});
+  for (const double q : kReady)
+    start.push_back({q, 0.0, 0.0});
   std::vector<double> action(16, 0.2);
   ASSERT_EQ(planner.Plan(start, action), control::StepStatus::kOk);  // warm-up
   const std::uint64_t before = AllocationCount();

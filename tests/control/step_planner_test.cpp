@@ -1,8 +1,8 @@
 // The policy step for the default robot's eight joints: every mapped action gives a feasible QP
 // and setpoints within every limit (1e5 seeded joint states and actions, states on the limits
 // included), the mapper's inverse returns the action, plans chained step after step stay
-// feasible, the braking from every plan stops within the limits, and planning does not
-// allocate.
+// feasible, the reset from every plan comes to rest at the reset configuration within the
+// limits, a refused plan keeps the previous plan and its reset, and planning does not allocate.
 #include "ace/control/step_planner.hpp"
 
 #include <cmath>
@@ -115,14 +115,14 @@ TEST(StepPlanner, EveryMappedActionIsFeasibleOnOneHundredThousandJointStates) {
 
 // Plans chained as the controller runs them (each from the previous plan's terminal state) with
 // random actions, half of them pushing every joint at its limits: every step is feasible, and
-// the braking from each plan stops within the limits.
-TEST(StepPlanner, ChainedPlansStayFeasibleAndEveryPlanCanBrake) {
+// the reset from each plan comes to rest at the reset configuration within the limits.
+TEST(StepPlanner, ChainedPlansStayFeasibleAndEveryPlanCanReset) {
   StepPlanner& planner = Planner();
   const int n = planner.joints();
   core::Rng rng(31);
   std::vector<JointSample> state(static_cast<std::size_t>(n));
   std::vector<double> action(static_cast<std::size_t>(2 * n));
-  std::vector<JointSample> braking(2000);
+  std::vector<JointSample> reset;
   for (int run = 0; run < 40 / kSweepDivisor; ++run) {
     for (int j = 0; j < n; ++j) {
       const auto& l = planner.mapper(j).limits();
@@ -143,12 +143,17 @@ TEST(StepPlanner, ChainedPlansStayFeasibleAndEveryPlanCanBrake) {
       }
       if (step % 10 == 9) {
         for (int j = 0; j < n; ++j) {
-          ASSERT_TRUE(planner.Braking(j, braking)) << run << " joint " << j;
+          const control::JointReset& r = planner.reset().joint(static_cast<std::size_t>(j));
+          EXPECT_EQ(r.start().q, state[static_cast<std::size_t>(j)].q);
+          reset.resize(static_cast<std::size_t>(std::ceil(r.duration() / kPeriod)) + 1);
+          r.Sample(kPeriod, reset);
           JointSample previous = state[static_cast<std::size_t>(j)];
-          for (const auto& s : braking) {
+          for (const auto& s : reset) {
             ASSERT_TRUE(WithinLimits(planner.mapper(j).limits(), s, previous)) << run;
             previous = s;
           }
+          EXPECT_EQ(previous.q, planner.reset_configuration()[static_cast<std::size_t>(j)]);
+          EXPECT_EQ(previous.qd, 0.0);
         }
       }
     }
@@ -177,6 +182,37 @@ TEST(StepPlanner, RefusesBadActionsAndUnsafeStatesAndKeepsThePreviousPlan) {
   start[0] = {rail.position_max - 0.01, rail.velocity, 0.0};  // cannot stop before the end
   EXPECT_EQ(planner.Plan(start, action), StepStatus::kOutsideSafeSet);
   EXPECT_EQ(planner.setpoint(kSegments, 0).q, kept.q);
+  // The fallback is the kept plan's reset, from its terminal state.
+  EXPECT_EQ(planner.reset().joint(0).start().q, kept.q);
+}
+
+TEST(StepPlanner, ResetsGoToTheConfigurationSetForThem) {
+  StepPlanner planner(DefaultLimits(), kSegments, kPeriod);
+  const int n = planner.joints();
+  std::vector<JointSample> start(static_cast<std::size_t>(n));
+  std::vector<double> configuration(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    const auto& l = planner.mapper(j).limits();
+    EXPECT_EQ(planner.reset_configuration()[static_cast<std::size_t>(j)],
+              0.5 * (l.position_min + l.position_max));  // the default: mid-range
+    start[static_cast<std::size_t>(j)] = {l.position_min, 0.0, 0.0};
+    configuration[static_cast<std::size_t>(j)] = l.position_max;
+  }
+  EXPECT_FALSE(planner.has_plan());
+  ASSERT_TRUE(planner.SetResetConfiguration(configuration));
+  const std::vector<double> action(static_cast<std::size_t>(2 * n), 0.0);
+  ASSERT_EQ(planner.Plan(start, action), StepStatus::kOk);
+  EXPECT_TRUE(planner.has_plan());
+  for (int j = 0; j < n; ++j) {
+    EXPECT_EQ(planner.reset().joint(static_cast<std::size_t>(j)).At(10.0).q,
+              configuration[static_cast<std::size_t>(j)]);
+  }
+  // Outside a joint's range or of the wrong size: refused, the configuration kept.
+  std::vector<double> outside = configuration;
+  outside[4] += 1e-3;
+  EXPECT_FALSE(planner.SetResetConfiguration(outside));
+  EXPECT_FALSE(planner.SetResetConfiguration(std::span<const double>(configuration).first(3)));
+  EXPECT_EQ(planner.reset_configuration()[4], configuration[4]);
 }
 
 TEST(StepPlanner, PlanDoesNotAllocate) {

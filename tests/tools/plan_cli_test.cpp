@@ -1,6 +1,7 @@
 // `ace-tool plan` through the shell: a request from rest gives the summary, 32 setpoints that
-// start where the joints are and end on the mapped targets, and a braking that ends at rest;
-// malformed requests exit with status 2 naming the field, unsafe states with status 1.
+// start where the joints are and end on the mapped targets, and the reset that ends at rest at
+// the ready pose or the requested configuration; malformed requests exit with status 2 naming
+// the field, unsafe states with status 1.
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -38,7 +39,7 @@ std::vector<nlohmann::json> Lines(const std::string& text) {
 const char* kReady = R"({"joints": [{"q": 0}, {"q": 0.4}, {"q": -0.06}, {"q": 0},
     {"q": 1.5708}, {"q": 1.5708}, {"q": 0}, {"q": 3.0}],)";
 
-TEST(PlanCli, PrintsTheSetpointsAndTheBrakingAsJsonLines) {
+TEST(PlanCli, PrintsTheSetpointsAndTheResetAsJsonLines) {
   const ToolResult r =
       RunTool(Plan(), std::string(kReady) +
                           R"( "action": [0.5, 0, 0, 0, 0, 0, 0, 0, 1, -1, 0, 0, 0, 0, 0, 0.3]})");
@@ -50,7 +51,7 @@ TEST(PlanCli, PrintsTheSetpointsAndTheBrakingAsJsonLines) {
   EXPECT_EQ(summary["segments"], 32);
   ASSERT_EQ(summary["targets"].size(), 8u);
   EXPECT_EQ(summary["targets"][0]["joint"], "rail_y");
-  // The plan and its braking were checked for collisions (the ready pose is clear).
+  // The plan and its reset were checked for collisions (the ready pose is clear).
   EXPECT_EQ(summary["collision"]["verdict"], "clear");
   EXPECT_GE(summary["collision"]["queries"].get<int>(), 1);
   EXPECT_NEAR(summary["collision"]["margin"].get<double>(), 0.005, 1e-15);
@@ -59,7 +60,7 @@ TEST(PlanCli, PrintsTheSetpointsAndTheBrakingAsJsonLines) {
   // The 32 setpoints, the last on the targets.
   for (int k = 1; k <= 32; ++k) {
     EXPECT_NEAR(lines[static_cast<std::size_t>(k)]["t"].get<double>(), 0.001 * k, 1e-12);
-    EXPECT_FALSE(lines[static_cast<std::size_t>(k)].contains("braking"));
+    EXPECT_FALSE(lines[static_cast<std::size_t>(k)].contains("reset"));
   }
   for (int j = 0; j < 8; ++j) {
     EXPECT_NEAR(lines[32]["q"][j].get<double>(), summary["targets"][j]["q"].get<double>(), 1e-10);
@@ -67,12 +68,32 @@ TEST(PlanCli, PrintsTheSetpointsAndTheBrakingAsJsonLines) {
   }
   // Joints with a zero action component and a centred range stay close to their start.
   EXPECT_NEAR(lines[1]["q"][2].get<double>(), -0.06, 1e-3);
-  // The braking follows and ends with every joint at rest (below 1e-9 of its limits).
-  EXPECT_TRUE(lines[33]["braking"].get<bool>());
+  // The reset follows, 1 ms apart, and ends with every joint at rest at the ready pose of
+  // config/default.yaml.
+  const std::vector<double> ready = {0.0, 0.4, -0.06, 0.0, 1.5708, 1.5708, 0.0, 3.0816};
+  EXPECT_EQ(summary["reset"]["configuration"].get<std::vector<double>>(), ready);
+  const double duration = summary["reset"]["duration"].get<double>();
+  EXPECT_EQ(lines.size(), 33u + static_cast<std::size_t>(std::ceil(duration / 0.001)));
+  EXPECT_TRUE(lines[33]["reset"].get<bool>());
+  EXPECT_NEAR(lines[33]["t"].get<double>(), 0.033, 1e-12);
   for (int j = 0; j < 8; ++j) {
-    EXPECT_LT(std::abs(lines.back()["qd"][j].get<double>()), 1e-8);
-    EXPECT_LT(std::abs(lines.back()["qdd"][j].get<double>()), 1e-7);
+    EXPECT_EQ(lines.back()["q"][j].get<double>(), ready[static_cast<std::size_t>(j)]);
+    EXPECT_EQ(lines.back()["qd"][j].get<double>(), 0.0);
   }
+}
+
+TEST(PlanCli, ResetsToTheRequestedConfiguration) {
+  const ToolResult r = RunTool(
+      Plan(), std::string(kReady) + R"( "action": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0],
+      "reset": [0.2, 0.4, -0.06, 0, 1.5708, 1.5708, 0, 3.0]})");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::vector<nlohmann::json> lines = Lines(r.out);
+  EXPECT_EQ(lines.back()["q"][0].get<double>(), 0.2);
+  // Only the rail moves, 0.2 m from rest, in the time-optimal move within 20 m/s^2 and
+  // 1000 m/s^3 (the peak speed v_p = 1.81 m/s stays below 2.5): 0.2 = v_p (v_p / a + a / j),
+  // lasting 2 (v_p / a + a / j).
+  const double peak = 0.5 * (-0.4 + std::sqrt(0.16 + 16.0));
+  EXPECT_NEAR(lines[0]["reset"]["duration"].get<double>(), 2.0 * (peak / 20.0 + 0.02), 1e-9);
 }
 
 TEST(PlanCli, MalformedRequestsNameTheField) {
@@ -91,6 +112,13 @@ TEST(PlanCli, MalformedRequestsNameTheField) {
       0, 0, 0, 0, 0, 0, 0, 0]})");
   EXPECT_EQ(r.status, 1);
   EXPECT_THAT(r.out, HasSubstr("invalid_action"));
+  const std::string still = R"( "action": [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0],)";
+  r = RunTool(Plan(), std::string(kReady) + still + R"( "reset": [0, 0]})");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("reset: expected an array of 8 joint positions"));
+  r = RunTool(Plan(), std::string(kReady) + still + R"( "reset": [5, 0.4, 0, 0, 0, 0, 0, 0]})");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_THAT(r.err, HasSubstr("reset: the configuration is outside the joint limits"));
 }
 
 TEST(PlanCli, RefusesAPlanThatComesTooCloseToTheRobotItself) {

@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
   CLI::App* plan = cli.add_subcommand(
       "plan", "one policy step: JSON joint states and action on stdin, 1 kHz setpoints out");
   double plan_margin = 0.005;
-  plan->add_option("--margin", plan_margin, "clearance the plan and its braking must keep [m]")
+  plan->add_option("--margin", plan_margin, "clearance the plan and its reset must keep [m]")
       ->check(CLI::Range(0.0, 1.0));
 
   CLI::App* demo = cli.add_subcommand("demo", "predicted rally written to an MCAP log");

@@ -2,6 +2,7 @@
 #include "plan_command.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <istream>
 #include <iterator>
 #include <ostream>
@@ -16,12 +17,9 @@
 namespace ace::tool {
 namespace {
 
-// The braking is printed until every joint is at rest, at most this long.
-constexpr int kMaxBrakingSamples = 5000;
-
-nlohmann::json Samples(const std::vector<control::JointSample>& joints, double t, bool braking) {
+nlohmann::json Samples(const std::vector<control::JointSample>& joints, double t, bool reset) {
   nlohmann::json line = {{"t", t}};
-  if (braking) line["braking"] = true;
+  if (reset) line["reset"] = true;
   nlohmann::json q = nlohmann::json::array(), qd = nlohmann::json::array(),
                  qdd = nlohmann::json::array();
   for (const auto& s : joints) {
@@ -40,7 +38,7 @@ nlohmann::json Samples(const std::vector<control::JointSample>& joints, double t
 int RunPlan(const app::AceConfig& config, double margin, std::istream& in, std::ostream& out) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const nlohmann::json request = ParseJsonObject(text);
-  ExpectOnlyKeys(request, {"joints", "action"}, "plan request");
+  ExpectOnlyKeys(request, {"joints", "action", "reset"}, "plan request");
   const double period = config.joint_dynamics.command_period;
   // The robot's collision geometry, as the simulator reads it (`sim.robot`).
   const robot::CollisionModel model(config.world.robot.urdf, config.world.robot.collision);
@@ -79,6 +77,22 @@ int RunPlan(const app::AceConfig& config, double margin, std::istream& in, std::
     action.push_back(a.get<double>());
   }
 
+  // The reset configuration: the request's, or the ready pose the simulator waits in.
+  std::vector<double> reset = config.world.robot.ready;
+  if (request.contains("reset")) {
+    const nlohmann::json& r = request["reset"];
+    if (!r.is_array() || static_cast<int>(r.size()) != n ||
+        !std::all_of(r.begin(), r.end(), [](const nlohmann::json& x) { return x.is_number(); })) {
+      throw InputError("plan request: reset: expected an array of " + std::to_string(n) +
+                       " joint positions, in the robot's joint order");
+    }
+    reset = r.get<std::vector<double>>();
+  }
+  if (!planner.SetResetConfiguration(reset)) {
+    throw InputError(
+        "plan request: reset: the configuration is outside the joint limits (robot.limits)");
+  }
+
   const control::StepStatus status = planner.Plan(start, action);
   nlohmann::json summary = {
       {"status", control::ToString(status)}, {"period", period}, {"segments", planner.segments()}};
@@ -106,6 +120,7 @@ int RunPlan(const app::AceConfig& config, double margin, std::istream& in, std::
   }
   summary["targets"] = targets;
   summary["qp_iterations"] = planner.qp_iterations();
+  summary["reset"] = {{"configuration", reset}, {"duration", planner.reset().duration()}};
   out << summary.dump() << '\n';
   std::vector<control::JointSample> row(static_cast<std::size_t>(n));
   for (int k = 1; k <= planner.segments(); ++k) {
@@ -113,24 +128,13 @@ int RunPlan(const app::AceConfig& config, double margin, std::istream& in, std::
       row[static_cast<std::size_t>(j)] = planner.setpoint(k, j);
     out << Samples(row, k * period, false).dump() << '\n';
   }
-  // The braking, sampled until every joint has come to rest.
-  int braking_samples = 0;
-  for (int j = 0; j < n; ++j) {
-    braking_samples = std::max(
-        braking_samples, planner.mapper(j).BrakingSamples(
-                             planner.terminal()[static_cast<std::size_t>(j)], kMaxBrakingSamples));
-  }
-  std::vector<std::vector<control::JointSample>> braking(
-      static_cast<std::size_t>(n),
-      std::vector<control::JointSample>(static_cast<std::size_t>(braking_samples)));
-  for (int j = 0; j < n; ++j)
-    planner.Braking(j, braking[static_cast<std::size_t>(j)]);
-  for (int k = 0; k < braking_samples; ++k) {
-    for (int j = 0; j < n; ++j) {
+  // The reset, sampled until every joint is at rest at the configuration.
+  const int reset_samples = static_cast<int>(std::ceil(planner.reset().duration() / period));
+  for (int k = 1; k <= reset_samples; ++k) {
+    for (int j = 0; j < n; ++j)
       row[static_cast<std::size_t>(j)] =
-          braking[static_cast<std::size_t>(j)][static_cast<std::size_t>(k)];
-    }
-    out << Samples(row, (planner.segments() + k + 1) * period, true).dump() << '\n';
+          planner.reset().joint(static_cast<std::size_t>(j)).At(k * period);
+    out << Samples(row, (planner.segments() + k) * period, true).dump() << '\n';
   }
   return 0;
 }

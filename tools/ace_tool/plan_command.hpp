@@ -1,9 +1,10 @@
 // `ace-tool plan`: one policy step of the controller (control/step_planner.hpp) on a JSON request
-// from stdin, {"joints": [{"q", "qd", "qdd"} per joint], "action": [2 N numbers]}, printed as JSON
-// lines: a summary (status, mapped targets, braking pole, the collision check), the T setpoints at
-// 1 kHz, then the plan's braking from its terminal state until every joint is at rest
-// (docs/control.md, "ace-tool plan"). The collision check uses the robot files of `sim.robot`
-// and `margin` [m].
+// from stdin, {"joints": [{"q", "qd", "qdd"} per joint], "action": [2 N numbers], optional
+// "reset": [N positions]}, printed as JSON lines: a summary (status, mapped targets, braking pole,
+// the collision check, the reset's configuration and duration), the T setpoints at 1 kHz, then
+// the plan's reset from its terminal state until every joint is at rest at the reset
+// configuration, by default the ready pose of `sim.robot` (docs/control.md, "ace-tool plan").
+// The collision check uses the robot files of `sim.robot` and `margin` [m].
 #pragma once
 
 #include <iosfwd>

@@ -144,9 +144,9 @@ void BM_QpJerkPlanCold(benchmark::State& state) {
 BENCHMARK(BM_QpJerkPlanCold);
 
 // The per-step control work of the policy thread for the configured robot (eight joints by
-// default): map the action, solve each joint's jerk QP, check every setpoint. The braking (the
-// plan's safe stop) is the braking law from the terminal state and costs nothing until it is
-// sampled. Plans are chained as the controller runs them, from the previous plan's terminal
+// default): map the action, solve each joint's jerk QP, check every setpoint, plan the reset
+// from the terminal state (to mid-range, or with the collision check to the ready pose). Plans
+// are chained as the controller runs them, from the previous plan's terminal
 // state, over 100-step runs from rest at mid-range. Jumping actions: half of the runs push every
 // joint with actions at +-1, the others draw them uniformly, independently at every step.
 // Smooth actions: a random walk in the box (steps of 0.05 per component, reflected at +-1).
@@ -164,6 +164,10 @@ void RunControlSteps(benchmark::State& state, bool smooth, bool warm, bool colli
       collision ? ace::control::StepPlanner(config.joint_limits, segments, period, model, 0.005)
                 : ace::control::StepPlanner(config.joint_limits, segments, period);
   const int n = planner.joints();
+  if (collision && !planner.SetResetConfiguration(config.world.robot.ready)) {
+    state.SkipWithError("the ready pose is outside the joint limits");
+    return;
+  }
   const auto width = static_cast<std::size_t>(2 * n);
   ace::core::Rng rng(2026);
   std::vector<double> actions(width * 10000);
@@ -209,7 +213,7 @@ void RunControlSteps(benchmark::State& state, bool smooth, bool warm, bool colli
     if (status == ace::control::StepStatus::kOk) {
       std::copy(planner.terminal().begin(), planner.terminal().end(), start.begin());
     } else {
-      ++failures;  // with the collision check: a refused plan; the robot would brake
+      ++failures;  // with the collision check: a refused plan; the robot would reset
       restart = true;
     }
     ++step;
@@ -246,7 +250,7 @@ void BM_ControlStepSmoothWarm(benchmark::State& state) {
 }
 BENCHMARK(BM_ControlStepSmoothWarm);
 
-// With the collision check of every plan and its braking (margin 5 mm), from the ready pose;
+// With the collision check of every plan and its reset (margin 5 mm), from the ready pose;
 // a refused plan restarts the run there (failures counts them).
 void BM_ControlStepJumpingColdCollision(benchmark::State& state) {
   RunControlSteps(state, false, false, true);

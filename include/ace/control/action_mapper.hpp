@@ -117,10 +117,6 @@ class JointActionMapper {
   bool Brake(const JointSample& x, std::span<JointSample> out) const;
   // The braking law's jerk at the start of a horizon of braking from x.
   double BrakingJerk(const JointSample& x) const { return -(k_(0) * x.qd + k_(1) * x.qdd); }
-  // The farthest the braking from x (in S) takes the joint from x.q, at any sample until rest.
-  double BrakingExcursion(const JointSample& x) const;
-  // Samples the braking law takes to reach rest from x, at most `max_samples`.
-  int BrakingSamples(const JointSample& x, int max_samples) const;
 
   const robot::JointLimit& limits() const { return limits_; }
   JointTrajectoryLimits trajectory_limits() const;
@@ -156,7 +152,6 @@ class JointActionMapper {
   double half_;     // T h / 2, the length of each witness piece
   double rho_ = 0.0;
   Eigen::Vector2d k_ = Eigen::Vector2d::Zero();
-  Eigen::Matrix2d closed_loop_;            // (qd, qdd) over one horizon of braking
   Eigen::Matrix2d witness_from_terminal_;  // G^-1: terminal (q, qd) offset to u = (j1, j2) / J
   std::vector<Eigen::Vector2d> va_;
   // The position coefficients c: q + c . (qd, qdd) over every braking sample is within the range
