@@ -4,6 +4,8 @@ add_library(ace_bench_cases OBJECT bench/bench_config.cpp bench/physics_bench.cp
             bench/robot_bench.cpp bench/collision_bench.cpp bench/sim_bench.cpp
             bench/control_bench.cpp)
 target_include_directories(ace_bench_cases PUBLIC bench)
+# The known-solution QPs of the solver's tests, shared with its benchmark (header only).
+target_include_directories(ace_bench_cases PRIVATE ${PROJECT_SOURCE_DIR}/tests/fixtures)
 # The collision benchmark reads the robot's URDF and geometry from the source tree.
 target_compile_definitions(ace_bench_cases PRIVATE ACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(ace_bench_cases PUBLIC ace_app ace_control benchmark::benchmark

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Cholesky>
+
 namespace ace::control {
 namespace {
 
@@ -12,6 +14,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Relative round-off of a computed dot product per term (a generous multiple of the machine
 // epsilon): a row's violation below kRoundoff n |m_i| |u| is noise, not a violation.
 constexpr double kRoundoff = 64.0 * std::numeric_limits<double>::epsilon();
+// Matrices of at most this many entries (64 KB) go through Eigen's dense product, whose blocks
+// then fit its stack allocation limit.
+constexpr int kDenseProductLimit = 8192;
 // Entries of the null-space direction below this times its largest are round-off.
 constexpr double kNullSpaceTolerance = 1e-9;
 
@@ -82,33 +87,26 @@ QpSolver::QpSolver(int max_n, int max_m, QpSettings settings)
       x_(max_n_),
       y_(max_m_),
       slack_(max_m_),
+      excess_(max_m_),
       pending_(static_cast<std::size_t>(max_n_)) {}
 
 bool QpSolver::Cholesky(const Eigen::Ref<const Eigen::MatrixXd>& H) {
-  // R (upper, H = R'R, column-major in chol_): column j of R from the columns before it.
-  Eigen::MatrixXd& r = chol_;
-  const std::ptrdiff_t ld = r.rows();
-  double largest = 0.0;
-  for (int j = 0; j < n_; ++j)
-    largest = std::max(largest, std::abs(H(j, j)));
+  // H = L L' in place in chol_ (Eigen's blocked LLT reads and writes the lower triangle only),
+  // refused below the pivot tolerance; R = L'.
+  const double largest = H.diagonal().cwiseAbs().maxCoeff();
+  Eigen::Ref<Eigen::MatrixXd> l = chol_.topLeftCorner(n_, n_);
+  l.triangularView<Eigen::Lower>() = H.triangularView<Eigen::Lower>();
+  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(l);
+  if (llt.info() != Eigen::Success) return false;
   for (int j = 0; j < n_; ++j) {
-    const double* col_j = r.data() + j * ld;
-    const double s = H(j, j) - Dot(col_j, col_j, j);
-    if (!(s > settings_.cholesky_tolerance * largest)) return false;
-    const double rjj = std::sqrt(s);
-    r(j, j) = rjj;
-    for (int i = j + 1; i < n_; ++i)
-      r(j, i) = (H(j, i) - Dot(col_j, r.data() + i * ld, j)) / rjj;
+    if (!(l(j, j) * l(j, j) > settings_.cholesky_tolerance * largest)) return false;
   }
-  // Row i of R^-1 (row-major r_inv_) from R^-1 R = I: x_j = (delta_ij - x_(i..j-1) . R_(i..j-1, j))
-  // / R_jj for j >= i.
-  for (int i = 0; i < n_; ++i) {
-    double* x = r_inv_.data() + static_cast<std::ptrdiff_t>(i) * r_inv_.cols();
-    std::fill(x, x + i, 0.0);
-    x[i] = 1.0 / r(i, i);
-    for (int j = i + 1; j < n_; ++j)
-      x[j] = -Dot(x + i, r.data() + j * ld + i, j - i) / r(j, j);
-  }
+  // R^-1 = L^-T: row-major R^-1 is column-major L^-1, solved in place from the identity (exact
+  // zeros above the diagonal).
+  Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>> l_inv(r_inv_.data(), n_, n_,
+                                                             Eigen::OuterStride<>(r_inv_.cols()));
+  l_inv.setIdentity();
+  l.triangularView<Eigen::Lower>().solveInPlace(l_inv);
   return true;
 }
 
@@ -131,17 +129,25 @@ QpExit QpSolver::Setup(const Eigen::Ref<const Eigen::MatrixXd>& H,
   // Least-distance rows: e_i' R^-1 for the simple bounds, a_i' R^-1 for the others.
   for (int i = 0; i < ms_; ++i)
     rows_.row(i).head(n_) = r_inv_.row(i).head(n_);
-  // Row i of A R^-1 as a sum of R^-1's rows (row k is zero before column k). A plain loop: Eigen's
-  // triangular product takes its blocking buffers from the heap at larger sizes.
-  for (int i = 0; i < m_ - ms_; ++i) {
-    double* __restrict row = rows_.data() + static_cast<std::ptrdiff_t>(ms_ + i) * rows_.cols();
-    std::fill(row, row + n_, 0.0);
-    for (int k = 0; k < n_; ++k) {
-      const double a = A(i, k);
-      const double* __restrict inv_k =
-          r_inv_.data() + static_cast<std::ptrdiff_t>(k) * r_inv_.cols();
-      for (int c = k; c < n_; ++c)
-        row[c] += a * inv_k[c];
+  // A R^-1. Small problems (all of this project's) as a dense product: R^-1's zeros below the
+  // diagonal cost twice the flops of the triangle, but Eigen's blocked kernel beats a
+  // triangular loop (1.3x to 1.5x on the whole cold solve, docs/performance.md), and at these
+  // sizes it keeps its blocks on the stack (EIGEN_STACK_ALLOCATION_LIMIT is 128 KB). Larger ones
+  // row by row as sums of R^-1's rows (row k is zero before column k), which never allocates.
+  const int general = m_ - ms_;
+  if (general > 0 && general * n_ <= kDenseProductLimit && n_ * n_ <= kDenseProductLimit) {
+    rows_.block(ms_, 0, general, n_).noalias() = A * r_inv_.topLeftCorner(n_, n_);
+  } else {
+    for (int i = 0; i < general; ++i) {
+      double* __restrict row = rows_.data() + static_cast<std::ptrdiff_t>(ms_ + i) * rows_.cols();
+      std::fill(row, row + n_, 0.0);
+      for (int k = 0; k < n_; ++k) {
+        const double a = A(i, k);
+        const double* __restrict inv_k =
+            r_inv_.data() + static_cast<std::ptrdiff_t>(k) * r_inv_.cols();
+        for (int c = k; c < n_; ++c)
+          row[c] += a * inv_k[c];
+      }
     }
   }
   for (int i = 0; i < m_; ++i) {
@@ -380,35 +386,35 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
       for (int c = 0; c < n; ++c)
         u[c] += mu * row[c];
     }
-    double worst = 0.0;
-    int j = -1;
-    int violated_sign = 1;
     slack_.head(m).noalias() = rows_.topLeftCorner(m, n) * u_.head(n);
     // Round-off of a computed a_i'x - b_i = m_i'u - (bound_i + m_i'v): both dot products.
     const double noise = kRoundoff * n * (u_.head(n).norm() + v_.head(n).norm());
+    // Each row's violation where it exceeds the row's tolerance (else 0), in one pass the
+    // compiler vectorises; then the most violated row outside the working set and not sitting
+    // out, testing first what fails for almost every row.
     const double* slack = slack_.data();
     const double* upper = upper_.data();
     const double* lower = lower_.data();
     const double* norms = norms_.data();
+    double* __restrict excess = excess_.data();
+    const double tolerance = settings_.primal_tolerance;
+    for (int i = 0; i < m; ++i) {
+      const double above = slack[i] - upper[i];
+      const double below = lower[i] - slack[i];
+      const double violation = above > below ? above : below;
+      excess[i] = violation > tolerance + noise * norms[i] ? violation : 0.0;
+    }
     const int* position = position_.data();
     const std::int64_t* ignored = ignored_.data();
+    double worst = 0.0;
+    int j = -1;
     for (int i = 0; i < m; ++i) {
-      if (position[i] >= 0 || ignored[i] == set_version_) continue;
-      const double s = slack[i];
-      const double above = s - upper[i];
-      const double below = lower[i] - s;
-      const double tolerance = settings_.primal_tolerance + noise * norms[i];
-      if (above > tolerance && above > worst) {
-        worst = above;
+      if (excess[i] > worst && position[i] < 0 && ignored[i] != set_version_) {
+        worst = excess[i];
         j = i;
-        violated_sign = 1;
-      }
-      if (below > tolerance && below > worst) {
-        worst = below;
-        j = i;
-        violated_sign = -1;
       }
     }
+    const int violated_sign = j >= 0 && slack[j] - upper[j] > lower[j] - slack[j] ? 1 : -1;
     if (j < 0) {
       // Optimal: x = R^-1 (u - v), y = -mu on the working set.
       for (int i = 0; i < n_; ++i) {

@@ -4,6 +4,7 @@
 // equality-constrained problems, with warm starts, and for allocations.
 #include "ace/control/qp_solver.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -14,6 +15,7 @@
 
 #include "ace/core/random.hpp"
 #include "allocation_counter.hpp"
+#include "known_solution_qp.hpp"
 
 namespace ace::test {
 namespace {
@@ -243,6 +245,41 @@ TEST(QpSolver, KktResidualsAreSmallOnRandomDenseProblems) {
   }
 }
 
+// The problems of DAQP's own tests and benchmarks, whose optimum and active set are known by
+// construction: from 0 to n active constraints, cond(H) from 1e2 to 1e6.
+TEST(QpSolver, FindsTheKnownOptimumOfDaqpStyleProblems) {
+  core::Rng rng(5);
+  QpSolver solver(20, 40);
+  for (int trial = 0; trial < 400; ++trial) {
+    const int active = trial % 21;
+    const double kappa = trial % 4 == 3 ? 1e6 : 1e2;
+    const KnownSolutionQp qp = MakeKnownSolutionQp(20, 40, active, kappa, rng);
+    ASSERT_EQ(solver.Setup(qp.H, qp.A, 0), QpExit::kOptimal);
+    ASSERT_EQ(solver.Solve(qp.f, qp.bl, qp.bu), QpExit::kOptimal) << trial;
+    EXPECT_LT((solver.x() - qp.x).norm(), (kappa > 1e3 ? 1e-5 : 1e-8) * (1.0 + qp.x.norm()))
+        << trial;
+    ASSERT_EQ(static_cast<int>(solver.working_set().size()), active) << trial;
+    for (const auto& c : solver.working_set()) {
+      const auto& expected = c.side == control::QpSide::kUpper ? qp.upper : qp.lower;
+      EXPECT_NE(std::find(expected.begin(), expected.end(), c.index), expected.end()) << trial;
+    }
+  }
+}
+
+// Beyond 8192 entries of A the least-distance rows are formed row by row instead of by Eigen's
+// product (qp_solver.cpp): the same optimum.
+TEST(QpSolver, FindsTheKnownOptimumOfLargerProblems) {
+  core::Rng rng(6);
+  QpSolver solver(40, 240);
+  for (int trial = 0; trial < 10; ++trial) {
+    const KnownSolutionQp qp = MakeKnownSolutionQp(40, 240, 4 * trial, 1e2, rng);
+    ASSERT_EQ(solver.Setup(qp.H, qp.A, 0), QpExit::kOptimal);
+    ASSERT_EQ(solver.Solve(qp.f, qp.bl, qp.bu), QpExit::kOptimal) << trial;
+    EXPECT_LT((solver.x() - qp.x).norm(), 1e-8 * (1.0 + qp.x.norm())) << trial;
+    EXPECT_EQ(static_cast<int>(solver.working_set().size()), 4 * trial) << trial;
+  }
+}
+
 TEST(QpSolver, DegenerateProblemsWithDependentActiveConstraints) {
   QpSolver solver(3, 8);
   // Minimise |x - (2, 2)|^2 under x0 + x1 <= 1, the same row again, x0 <= 0.5 and x1 <= 0.5 and
@@ -452,6 +489,21 @@ TEST(QpSolver, DegenerateIntegerProblemsAreSolvedAlikeColdWarmAndFromAGivenSet) 
     }
   }
   EXPECT_EQ(solves, 90000);
+}
+
+// The counter behind the allocation tests sees Eigen's heap use, which goes to malloc without
+// operator new (Setup uses Eigen's LLT and matrix product, which keep small blocks on the
+// stack).
+TEST(QpSolver, TheAllocationCounterSeesEigensHeap) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "under AddressSanitizer only operator new is counted";
+#else
+  const std::uint64_t before = AllocationCount();
+  Eigen::VectorXd v = Eigen::VectorXd::Zero(100);
+  v(3) = 1.0;
+  EXPECT_GT(AllocationCount(), before);
+  EXPECT_EQ(v.sum(), 1.0);
+#endif
 }
 
 TEST(QpSolver, SetupAndSolveDoNotAllocate) {

@@ -17,6 +17,7 @@
 #include "ace/core/random.hpp"
 #include "ace/robot/collision.hpp"
 #include "bench_config.hpp"
+#include "known_solution_qp.hpp"
 
 namespace {
 
@@ -103,6 +104,31 @@ void BM_QpRandomDenseWarm(benchmark::State& state) {
       static_cast<double>(iterations) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_QpRandomDenseWarm);
+
+// DAQP's own kind of random problem (tests/fixtures/known_solution_qp.hpp): n = 20, m = 40,
+// cond(H) = 100, the argument's number of constraints active at the optimum. Cold: Setup and
+// Solve, as BM_QpRandomDenseCold.
+void BM_QpDaqpStyleCold(benchmark::State& state) {
+  const int active = static_cast<int>(state.range(0));
+  ace::core::Rng rng(2026);
+  std::vector<ace::test::KnownSolutionQp> problems;
+  for (int k = 0; k < 64; ++k)
+    problems.push_back(ace::test::MakeKnownSolutionQp(20, 40, active, 100.0, rng));
+  ace::control::QpSolver solver(20, 40);
+  std::size_t k = 0;
+  std::int64_t iterations = 0;
+  for (auto _ : state) {
+    const ace::test::KnownSolutionQp& p = problems[k];
+    solver.Setup(p.H, p.A, 0);
+    const ace::control::QpExit exit = solver.Solve(p.f, p.bl, p.bu);
+    benchmark::DoNotOptimize(exit);
+    iterations += solver.iterations();
+    k = (k + 1) % problems.size();
+  }
+  state.counters["iterations"] =
+      static_cast<double>(iterations) / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_QpDaqpStyleCold)->Arg(5)->Arg(10)->Arg(15)->Arg(20);
 
 // One joint's 32 ms jerk QP (32 jerks, 32 jerk bounds, 2 terminal equalities, the terminal
 // acceleration row, 93 limit rows) along a chain of plans: each starts from the previous plan's

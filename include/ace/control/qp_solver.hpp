@@ -156,7 +156,8 @@ class QpSolver {
   Eigen::VectorXd u_;        // the least-distance iterate
   Eigen::VectorXd x_;
   Eigen::VectorXd y_;
-  Eigen::VectorXd slack_;  // M u
+  Eigen::VectorXd slack_;   // M u
+  Eigen::VectorXd excess_;  // each row's violation beyond its tolerance, else 0
   double objective_ = 0.0;
   int iterations_ = 0;
   std::vector<QpActiveConstraint> pending_;  // the starting set of a warm start
