@@ -24,6 +24,8 @@ QpSettings PlannerSettings() {
   // Constraint units are positions (x = h^3 j): 1e-12 m or rad, i.e. 1e-9 in velocity, 1e-6 in
   // acceleration and 1e-3 in jerk at h = 1 ms.
   s.primal_tolerance = 1e-12;
+  // One Setup per planner, thousands of plans with a handful of active limits among 128 rows.
+  s.gram = true;
   return s;
 }
 
@@ -56,6 +58,7 @@ JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period)
       rows(r + 2, i) = 1.0;
     }
   }
+  row_reach_ = rows.cwiseAbs().rowwise().sum();
   f_ = Eigen::VectorXd::Zero(T);
   jerks_ = Eigen::VectorXd::Zero(T);
   bl_ = Eigen::VectorXd::Zero(T + general);
@@ -105,6 +108,18 @@ QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, do
     bu_(r + 1) = h * (limits.velocity - free.qd);
     bl_(r + 2) = h2 * (-limits.acceleration - start.qdd);
     bu_(r + 2) = h2 * (limits.acceleration - start.qdd);
+  }
+  // A limit row that no jerks within their bounds can reach is dropped (its bounds made
+  // infinite, which the solver skips): |row . x| <= reach |x|_inf. Most position and velocity
+  // rows, and the later acceleration rows, are out of reach in 32 ms; the solution is the same.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const double reach_scale = limits.jerk * h3 * (1.0 + 1e-9) + solver_.settings().primal_tolerance;
+  for (int r = 3; r < static_cast<int>(row_reach_.size()); ++r) {
+    const double reach = reach_scale * row_reach_(r);
+    if (bl_(T + r) <= -reach && bu_(T + r) >= reach) {
+      bl_(T + r) = -kInf;
+      bu_(T + r) = kInf;
+    }
   }
   const QpExit exit = solver_.Solve(f_, bl_, bu_, warm_start);
   if (exit != QpExit::kOptimal) return exit;

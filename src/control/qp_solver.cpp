@@ -67,6 +67,7 @@ QpSolver::QpSolver(int max_n, int max_m, QpSettings settings)
       r_inv_(max_n_, max_n_),
       chol_(max_n_, max_n_),
       rows_(max_m_, max_n_),
+      gram_(settings.gram ? max_m_ : 0, settings.gram ? max_m_ : 0),
       norms2_(max_m_),
       norms_(max_m_),
       v_(max_n_),
@@ -75,6 +76,8 @@ QpSolver::QpSolver(int max_n, int max_m, QpSettings settings)
       working_(static_cast<std::size_t>(max_n_)),
       position_(static_cast<std::size_t>(max_m_), -1),
       ignored_(static_cast<std::size_t>(max_m_), -1),
+      live_(static_cast<std::size_t>(max_m_)),
+      members_(static_cast<std::size_t>(max_n_)),
       l_factor_(max_n_, max_n_),
       d_(max_n_),
       lambda_(max_n_),
@@ -86,7 +89,7 @@ QpSolver::QpSolver(int max_n, int max_m, QpSettings settings)
       u_(max_n_),
       x_(max_n_),
       y_(max_m_),
-      slack_(max_m_),
+      slack_(Eigen::VectorXd::Zero(max_m_)),
       excess_(max_m_),
       pending_(static_cast<std::size_t>(max_n_)) {}
 
@@ -154,6 +157,12 @@ QpExit QpSolver::Setup(const Eigen::Ref<const Eigen::MatrixXd>& H,
     norms2_(i) = rows_.row(i).head(n_).squaredNorm();
     norms_(i) = std::sqrt(norms2_(i));
   }
+  if (settings_.gram) {
+    for (int i = 0; i < m_; ++i) {
+      for (int j = 0; j <= i; ++j)
+        gram_(i, j) = gram_(j, i) = Dot(RowOf(i), RowOf(j), n_);
+    }
+  }
   ready_ = true;
   return QpExit::kOptimal;
 }
@@ -178,9 +187,12 @@ void QpSolver::ForwardFrom(int first) {
 bool QpSolver::TryAdd(int j, QpSide side) {
   // g = M_W m_j; L z = g; l = D^-1 z; the new pivot is |m_j|^2 - z' D^-1 z.
   const double* row_j = rows_.data() + static_cast<std::ptrdiff_t>(j) * rows_.cols();
+  const double* gram_j =
+      settings_.gram ? gram_.data() + static_cast<std::ptrdiff_t>(j) * gram_.cols() : nullptr;
   for (int p = 0; p < k_; ++p) {
-    step_(p) = Dot(row_j, RowOf(working_[static_cast<std::size_t>(p)].index), n_) -
-               Dot(LRow(p), step_.data(), p);
+    const int i = working_[static_cast<std::size_t>(p)].index;
+    step_(p) =
+        (gram_j != nullptr ? gram_j[i] : Dot(row_j, RowOf(i), n_)) - Dot(LRow(p), step_.data(), p);
   }
   double pivot = norms2_(j);
   for (int p = 0; p < k_; ++p) {
@@ -287,6 +299,13 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
     if (!(bl(i) <= bu(i)) || bl(i) == kInf || bu(i) == -kInf) return QpExit::kInvalidInput;
   }
 
+  // The rows with at least one bound; without one a row never binds and is not evaluated
+  // (its excess below is 0 with infinite bounds whatever its slack).
+  live_count_ = 0;
+  for (int i = 0; i < m_; ++i) {
+    if (bl(i) > -kInf || bu(i) < kInf) live_[static_cast<std::size_t>(live_count_++)] = i;
+  }
+
   ++set_version_;  // new bounds: earlier round-off verdicts do not carry over
   // v = R^-T f and the bounds of the least-distance problem.
   v_.head(n_).setZero();
@@ -386,7 +405,41 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
       for (int c = 0; c < n; ++c)
         u[c] += mu * row[c];
     }
-    slack_.head(m).noalias() = rows_.topLeftCorner(m, n) * u_.head(n);
+    double* __restrict slack_w = slack_.data();
+    // Through G where the working set is small against n (a row's value then costs k products
+    // instead of n).
+    const bool by_gram = settings_.gram && 2 * k_ < n;
+    if (live_count_ < m) {
+      // Only the rows with a bound (the others never bind; their slack stays unused).
+      const double* mu = mu_.data();
+      for (int p = 0; p < k_ && by_gram; ++p)
+        members_[static_cast<std::size_t>(p)] = working_[static_cast<std::size_t>(p)].index;
+      for (int l = 0; l < live_count_; ++l) {
+        const int i = live_[static_cast<std::size_t>(l)];
+        if (by_gram) {
+          const double* g = gram_.data() + static_cast<std::ptrdiff_t>(i) * gram_.cols();
+          double sum = 0.0;
+          for (int p = 0; p < k_; ++p)
+            sum += mu[p] * g[members_[static_cast<std::size_t>(p)]];
+          slack_w[i] = sum;
+        } else {
+          slack_w[i] = Dot(RowOf(i), u, n);
+        }
+      }
+    } else if (by_gram) {
+      // M u = M M_W' mu: a combination of G's rows (G is symmetric).
+      std::fill(slack_w, slack_w + m, 0.0);
+      for (int p = 0; p < k_; ++p) {
+        const double* __restrict g =
+            gram_.data() +
+            static_cast<std::ptrdiff_t>(working_[static_cast<std::size_t>(p)].index) * gram_.cols();
+        const double mu = mu_(p);
+        for (int i = 0; i < m; ++i)
+          slack_w[i] += mu * g[i];
+      }
+    } else {
+      slack_.head(m).noalias() = rows_.topLeftCorner(m, n) * u_.head(n);
+    }
     // Round-off of a computed a_i'x - b_i = m_i'u - (bound_i + m_i'v): both dot products.
     const double noise = kRoundoff * n * (u_.head(n).norm() + v_.head(n).norm());
     // Each row's violation where it exceeds the row's tolerance (else 0), in one pass the

@@ -21,6 +21,7 @@ namespace ace::test {
 namespace {
 
 using control::QpExit;
+using control::QpSettings;
 using control::QpSolver;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
@@ -198,11 +199,20 @@ void ExpectKkt(const Qp& qp, const QpSolver& solver, double tolerance, const cha
   EXPECT_LE(r.complementarity, tolerance) << what;
 }
 
+// Both ways of the violation check: M u directly, and through the Gram matrix (QpSettings::gram).
+QpSettings WithGram(bool gram) {
+  QpSettings settings;
+  settings.gram = gram;
+  return settings;
+}
+
 TEST(QpSolver, MatchesBruteForceEnumerationOnTinyProblems) {
   core::Rng rng(1);
-  QpSolver solver(4, 6);
+  QpSolver plain(4, 6);
+  QpSolver gram(4, 6, WithGram(true));
   int infeasible = 0, optimal = 0;
   for (int trial = 0; trial < 3000; ++trial) {
+    QpSolver& solver = trial % 2 == 0 ? plain : gram;
     const int n = 1 + static_cast<int>(rng.Uniform() * 4.0);
     const int m = static_cast<int>(rng.Uniform() * 7.0);
     const int ms = std::min(n, static_cast<int>(rng.Uniform() * 3.0));
@@ -237,8 +247,10 @@ TEST(QpSolver, MatchesBruteForceEnumerationOnTinyProblems) {
 
 TEST(QpSolver, KktResidualsAreSmallOnRandomDenseProblems) {
   core::Rng rng(2);
-  QpSolver solver(20, 40);
+  QpSolver plain(20, 40);
+  QpSolver gram(20, 40, WithGram(true));
   for (int trial = 0; trial < 300; ++trial) {
+    QpSolver& solver = trial % 2 == 0 ? plain : gram;
     const Qp qp = RandomQp(20, 40, trial % 2 == 0 ? 0 : 20, rng, trial % 5 == 0);
     ASSERT_EQ(Solve(solver, qp), QpExit::kOptimal) << "trial " << trial;
     ExpectKkt(qp, solver, 1e-8, "dense");
@@ -249,8 +261,10 @@ TEST(QpSolver, KktResidualsAreSmallOnRandomDenseProblems) {
 // construction: from 0 to n active constraints, cond(H) from 1e2 to 1e6.
 TEST(QpSolver, FindsTheKnownOptimumOfDaqpStyleProblems) {
   core::Rng rng(5);
-  QpSolver solver(20, 40);
+  QpSolver plain(20, 40);
+  QpSolver gram(20, 40, WithGram(true));
   for (int trial = 0; trial < 400; ++trial) {
+    QpSolver& solver = trial % 3 == 0 ? gram : plain;
     const int active = trial % 21;
     const double kappa = trial % 4 == 3 ? 1e6 : 1e2;
     const KnownSolutionQp qp = MakeKnownSolutionQp(20, 40, active, kappa, rng);
@@ -262,6 +276,30 @@ TEST(QpSolver, FindsTheKnownOptimumOfDaqpStyleProblems) {
     for (const auto& c : solver.working_set()) {
       const auto& expected = c.side == control::QpSide::kUpper ? qp.upper : qp.lower;
       EXPECT_NE(std::find(expected.begin(), expected.end(), c.index), expected.end()) << trial;
+    }
+  }
+}
+
+// Rows without a finite bound are skipped by the violation check: dropping inactive rows (their
+// bounds made infinite) leaves the optimum and the active set as they were, with and without G.
+TEST(QpSolver, RowsWithoutBoundsChangeNothing) {
+  core::Rng rng(8);
+  for (const bool with_gram : {false, true}) {
+    QpSolver solver(20, 40, WithGram(with_gram));
+    for (int trial = 0; trial < 50; ++trial) {
+      KnownSolutionQp qp = MakeKnownSolutionQp(20, 40, trial % 15, 1e2, rng);
+      for (int i = 0; i < 40; ++i) {
+        const bool active = std::find(qp.upper.begin(), qp.upper.end(), i) != qp.upper.end() ||
+                            std::find(qp.lower.begin(), qp.lower.end(), i) != qp.lower.end();
+        if (!active && i % 2 == 0) {
+          qp.bl(i) = -kInf;
+          qp.bu(i) = kInf;
+        }
+      }
+      ASSERT_EQ(solver.Setup(qp.H, qp.A, 0), QpExit::kOptimal);
+      ASSERT_EQ(solver.Solve(qp.f, qp.bl, qp.bu), QpExit::kOptimal) << trial;
+      EXPECT_LT((solver.x() - qp.x).norm(), 1e-8 * (1.0 + qp.x.norm())) << trial;
+      EXPECT_EQ(static_cast<int>(solver.working_set().size()), trial % 15) << trial;
     }
   }
 }

@@ -69,6 +69,7 @@ class JerkTrajectoryPlanner {
   QpSolver solver_;
   // The simple bounds of the scaled jerks x = h^3 j, then the rows (jerk_trajectory.cpp).
   Eigen::VectorXd f_, bl_, bu_;
+  Eigen::VectorXd row_reach_;  // per general row, sum_i |row_i|: its largest |value| per |x|_inf
   Eigen::VectorXd jerks_;
 };
 

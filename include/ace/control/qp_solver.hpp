@@ -48,6 +48,12 @@ struct QpSettings {
   // Cholesky pivots of H below this (relative to H's largest diagonal entry) mean H is not
   // positive definite.
   double cholesky_tolerance = 1e-14;
+  // Form the Gram matrix G = M M' of all least-distance rows in Setup() (m^2 n / 2 once, m^2
+  // doubles of memory): the violation check M u = G_W mu then costs m k instead of m n per
+  // iteration (k: the working set's size) and an add k lookups instead of k products. Worth it
+  // when one Setup() serves many solves with few active constraints (the jerk QPs); not for a
+  // Setup() per solve.
+  bool gram = false;
 };
 
 // Which side of a constraint is active.
@@ -130,6 +136,7 @@ class QpSolver {
   RowMatrix r_inv_;         // R^-1, upper triangular (H = R'R)
   Eigen::MatrixXd chol_;    // R during Setup
   RowMatrix rows_;          // M: the least-distance constraint rows, m x n
+  RowMatrix gram_;          // M M' (settings_.gram), else empty
   Eigen::VectorXd norms2_;  // |m_i|^2
   Eigen::VectorXd norms_;   // |m_i|
   Eigen::VectorXd v_;       // R^-T f
@@ -144,6 +151,9 @@ class QpSolver {
   // value is within tolerance) sits out while set_version_ is unchanged.
   std::vector<std::int64_t> ignored_;
   std::int64_t set_version_ = 0;  // counts the working set's changes
+  std::vector<int> live_;         // the rows with a finite bound, this solve
+  int live_count_ = 0;
+  std::vector<int> members_;  // scratch: the working set's row indices
   int k_ = 0;
   RowMatrix l_factor_;
   Eigen::VectorXd d_;
