@@ -31,7 +31,8 @@ QpSettings PlannerSettings() {
 
 }  // namespace
 
-JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period)
+JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period,
+                                             bool drop_unreachable_rows)
     : segments_(segments),
       period_(period),
       solver_(segments, segments + 3 + 3 * (segments - 1), PlannerSettings()) {
@@ -58,6 +59,7 @@ JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period)
       rows(r + 2, i) = 1.0;
     }
   }
+  drop_unreachable_rows_ = drop_unreachable_rows;
   row_reach_ = rows.cwiseAbs().rowwise().sum();
   f_ = Eigen::VectorXd::Zero(T);
   jerks_ = Eigen::VectorXd::Zero(T);
@@ -111,10 +113,11 @@ QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, do
   }
   // A limit row that no jerks within their bounds can reach is dropped (its bounds made
   // infinite, which the solver skips): |row . x| <= reach |x|_inf. Most position and velocity
-  // rows, and the later acceleration rows, are out of reach in 32 ms; the solution is the same.
+  // rows, and the acceleration rows of the first (a_max - |qdd0|) / (j_max h) samples, are out
+  // of reach; the solution is the same.
   constexpr double kInf = std::numeric_limits<double>::infinity();
   const double reach_scale = limits.jerk * h3 * (1.0 + 1e-9) + solver_.settings().primal_tolerance;
-  for (int r = 3; r < static_cast<int>(row_reach_.size()); ++r) {
+  for (int r = 3; drop_unreachable_rows_ && r < static_cast<int>(row_reach_.size()); ++r) {
     const double reach = reach_scale * row_reach_(r);
     if (bl_(T + r) <= -reach && bu_(T + r) >= reach) {
       bl_(T + r) = -kInf;

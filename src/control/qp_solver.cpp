@@ -14,8 +14,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Relative round-off of a computed dot product per term (a generous multiple of the machine
 // epsilon): a row's violation below kRoundoff n |m_i| |u| is noise, not a violation.
 constexpr double kRoundoff = 64.0 * std::numeric_limits<double>::epsilon();
-// Matrices of at most this many entries (64 KB) go through Eigen's dense product, whose blocks
-// then fit its stack allocation limit.
+// Matrices of at most this many entries (64 KB) go through Eigen's LLT, triangular solve and
+// dense product, whose blocks then fit its stack allocation limit (128 KB); larger ones through
+// loops.
 constexpr int kDenseProductLimit = 8192;
 // Entries of the null-space direction below this times its largest are round-off.
 constexpr double kNullSpaceTolerance = 1e-9;
@@ -94,22 +95,48 @@ QpSolver::QpSolver(int max_n, int max_m, QpSettings settings)
       pending_(static_cast<std::size_t>(max_n_)) {}
 
 bool QpSolver::Cholesky(const Eigen::Ref<const Eigen::MatrixXd>& H) {
-  // H = L L' in place in chol_ (Eigen's blocked LLT reads and writes the lower triangle only),
-  // refused below the pivot tolerance; R = L'.
   const double largest = H.diagonal().cwiseAbs().maxCoeff();
-  Eigen::Ref<Eigen::MatrixXd> l = chol_.topLeftCorner(n_, n_);
-  l.triangularView<Eigen::Lower>() = H.triangularView<Eigen::Lower>();
-  const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(l);
-  if (llt.info() != Eigen::Success) return false;
-  for (int j = 0; j < n_; ++j) {
-    if (!(l(j, j) * l(j, j) > settings_.cholesky_tolerance * largest)) return false;
+  if (n_ * n_ <= kDenseProductLimit) {
+    // H = L L' in place in chol_ by Eigen's blocked LLT, from H's upper triangle (LLT reads and
+    // writes the lower one), refused below the pivot tolerance; R = L'. At this size its blocks
+    // stay on the stack.
+    Eigen::Ref<Eigen::MatrixXd> l = chol_.topLeftCorner(n_, n_);
+    l.triangularView<Eigen::Lower>() = H.triangularView<Eigen::Upper>().transpose();
+    const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(l);
+    if (llt.info() != Eigen::Success) return false;
+    for (int j = 0; j < n_; ++j) {
+      if (!(l(j, j) * l(j, j) > settings_.cholesky_tolerance * largest)) return false;
+    }
+    // R^-1 = L^-T: row-major R^-1 is column-major L^-1, solved in place from the identity
+    // (exact zeros above the diagonal).
+    Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>> l_inv(r_inv_.data(), n_, n_,
+                                                               Eigen::OuterStride<>(r_inv_.cols()));
+    l_inv.setIdentity();
+    l.triangularView<Eigen::Lower>().solveInPlace(l_inv);
+    return true;
   }
-  // R^-1 = L^-T: row-major R^-1 is column-major L^-1, solved in place from the identity (exact
-  // zeros above the diagonal).
-  Eigen::Map<Eigen::MatrixXd, 0, Eigen::OuterStride<>> l_inv(r_inv_.data(), n_, n_,
-                                                             Eigen::OuterStride<>(r_inv_.cols()));
-  l_inv.setIdentity();
-  l.triangularView<Eigen::Lower>().solveInPlace(l_inv);
+  // Larger: dot-product loops, which never allocate.
+  // R (upper, H = R'R, column-major in chol_): column j of R from the columns before it.
+  Eigen::MatrixXd& r = chol_;
+  const std::ptrdiff_t ld = r.rows();
+  for (int j = 0; j < n_; ++j) {
+    const double* col_j = r.data() + j * ld;
+    const double s = H(j, j) - Dot(col_j, col_j, j);
+    if (!(s > settings_.cholesky_tolerance * largest)) return false;
+    const double rjj = std::sqrt(s);
+    r(j, j) = rjj;
+    for (int i = j + 1; i < n_; ++i)
+      r(j, i) = (H(j, i) - Dot(col_j, r.data() + i * ld, j)) / rjj;
+  }
+  // Row i of R^-1 (row-major r_inv_) from R^-1 R = I: x_j = (delta_ij - x_(i..j-1) . R_(i..j-1, j))
+  // / R_jj for j >= i.
+  for (int i = 0; i < n_; ++i) {
+    double* x = r_inv_.data() + static_cast<std::ptrdiff_t>(i) * r_inv_.cols();
+    std::fill(x, x + i, 0.0);
+    x[i] = 1.0 / r(i, i);
+    for (int j = i + 1; j < n_; ++j)
+      x[j] = -Dot(x + i, r.data() + j * ld + i, j - i) / r(j, j);
+  }
   return true;
 }
 
@@ -440,8 +467,17 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
     } else {
       slack_.head(m).noalias() = rows_.topLeftCorner(m, n) * u_.head(n);
     }
-    // Round-off of a computed a_i'x - b_i = m_i'u - (bound_i + m_i'v): both dot products.
-    const double noise = kRoundoff * n * (u_.head(n).norm() + v_.head(n).norm());
+    // Round-off of a computed a_i'x - b_i = m_i'u - (bound_i + m_i'v): both dot products; through
+    // G, m_i'u is sum_p mu_p m_i'm_(W_p), whose round-off scales with sum_p |mu_p| |m_(W_p)|
+    // instead of |u| (larger when u cancels).
+    double u_scale = u_.head(n).norm();
+    if (by_gram) {
+      double sum = 0.0;
+      for (int p = 0; p < k_; ++p)
+        sum += std::abs(mu_(p)) * norms_(working_[static_cast<std::size_t>(p)].index);
+      u_scale = std::max(u_scale, sum);
+    }
+    const double noise = kRoundoff * n * (u_scale + v_.head(n).norm());
     // Each row's violation where it exceeds the row's tolerance (else 0), in one pass the
     // compiler vectorises; then the most violated row outside the working set and not sitting
     // out, testing first what fails for almost every row.

@@ -13,6 +13,8 @@ constexpr double kLimitTolerance = 1e-6;
 // The root of the peak velocity is found to this position error [m] or [rad]; the last sample is
 // the goal itself.
 constexpr double kPositionTolerance = 1e-12;
+// A search that ends further than this from the goal is a failure (the last sample would jump).
+constexpr double kRootTolerance = 1e-9;
 constexpr int kMaxRootIterations = 100;
 
 struct Profile {
@@ -59,9 +61,16 @@ void AppendVelocityChange(double v0, double a0, double vt, double A, double J, P
 }
 
 // The profile with one velocity extremum v_p from `start` to rest at `goal`: to (v_p, 0), a
-// cruise, to rest. Its stopping position grows with v_p, so v_p is its root when the goal is
-// within reach of |v_p| <= V, else +-V with the cruise making up the rest.
-Profile SingleExtremumProfile(const JointSample& start, double goal, const robot::JointLimit& l) {
+// cruise, to rest; v_p the root of the stopping position's miss of the goal, or +-V with the
+// cruise making up the rest. With s the sign of v_free (the velocity once the start's
+// acceleration is brought to zero at once), the stopping position grows with v_p on the branch
+// ahead, [v_free, s V], and on the branch behind, [-s V, 0]; between 0 and v_free the joint
+// decelerates twice, which can stop further than either end, so that branch is searched only
+// for a goal between its ends' stops (where the others cannot reach). The first two are where
+// the fastest profile lies when the goal is ahead of the stop from v_free or behind the stop
+// from 0. False (and `out` unusable) when the search does not end at the goal.
+bool SingleExtremumProfile(const JointSample& start, double goal, const robot::JointLimit& l,
+                           Profile& out) {
   const double V = l.velocity, A = l.acceleration, J = l.jerk;
   const auto make = [&](double vp, double cruise) {
     Profile p;
@@ -71,18 +80,46 @@ Profile SingleExtremumProfile(const JointSample& start, double goal, const robot
     return p;
   };
   const auto miss = [&](double vp) { return make(vp, 0.0).End(start).q - goal; };
-  double hi = V, miss_hi = miss(hi);
-  if (miss_hi <= 0.0) return make(V, -miss_hi / V);
-  double lo = -V, miss_lo = miss(lo);
-  if (miss_lo >= 0.0) return make(-V, miss_lo / V);
-  // Illinois regula falsi on the monotone miss: superlinear, bracketed.
-  double vp = 0.0;
+  const double free_velocity =
+      std::clamp(start.qd + start.qdd * std::abs(start.qdd) / (2.0 * J), -V, V);
+  const double s = free_velocity >= 0.0 ? 1.0 : -1.0;
+  // The branch to search: its ends and their misses, of opposite signs.
+  double a = 0.0, b = 0.0, miss_a = 0.0, miss_b = 0.0;
+  const double miss_free = miss(free_velocity);
+  if (s * miss_free <= 0.0) {  // the goal is at or ahead of the stop from v_free
+    const double miss_end = miss(s * V);
+    if (s * miss_end <= 0.0) {
+      out = make(s * V, -miss_end / (s * V));
+      return true;
+    }
+    a = free_velocity, miss_a = miss_free, b = s * V, miss_b = miss_end;
+  } else {
+    const double miss_zero = miss(0.0);
+    if (s * miss_zero >= 0.0) {  // at or behind the stop from 0
+      const double miss_back = miss(-s * V);
+      if (s * miss_back >= 0.0) {
+        out = make(-s * V, miss_back / (s * V));
+        return true;
+      }
+      a = -s * V, miss_a = miss_back, b = 0.0, miss_b = miss_zero;
+    } else {  // between the two stops
+      a = 0.0, miss_a = miss_zero, b = free_velocity, miss_b = miss_free;
+    }
+  }
+  // Illinois regula falsi on the bracket (lo's miss <= 0 <= hi's): superlinear.
+  double lo = a, miss_lo = miss_a, hi = b, miss_hi = miss_b;
+  if (miss_lo > 0.0) {
+    std::swap(lo, hi);
+    std::swap(miss_lo, miss_hi);
+  }
+  double vp = lo;
+  double m = miss_lo;
   int side = 0;
-  for (int i = 0; i < kMaxRootIterations; ++i) {
+  for (int i = 0; i < kMaxRootIterations && std::abs(m) > kPositionTolerance; ++i) {
     vp = (lo * miss_hi - hi * miss_lo) / (miss_hi - miss_lo);
-    if (!(vp > lo && vp < hi)) vp = 0.5 * (lo + hi);
-    const double m = miss(vp);
-    if (std::abs(m) <= kPositionTolerance || hi - lo <= 1e-15 * V) break;
+    if (!(vp > std::min(lo, hi) && vp < std::max(lo, hi))) vp = 0.5 * (lo + hi);
+    m = miss(vp);
+    if (std::abs(hi - lo) <= 1e-15 * V) break;
     if (m < 0.0) {
       lo = vp;
       miss_lo = m;
@@ -95,7 +132,8 @@ Profile SingleExtremumProfile(const JointSample& start, double goal, const robot
       side = 1;
     }
   }
-  return make(vp, 0.0);
+  out = make(vp, 0.0);
+  return std::abs(m) <= kRootTolerance;
 }
 
 // Bounds a profile must keep.
@@ -163,18 +201,20 @@ bool JointReset::Plan(const JointSample& start, double goal, const robot::JointL
     return false;
   }
   const Bounds strict = LimitBounds(limits, 0.0, 0.0);
-  Profile profile = SingleExtremumProfile(start, goal, limits);
+  Profile profile;
   JointSample s = start;
-  if (!WithinBounds(s, profile, 0, profile.count, strict)) {
+  if (!SingleExtremumProfile(start, goal, limits, profile) ||
+      !WithinBounds(s, profile, 0, profile.count, strict)) {
     // The goal is in the strip between the least excursion any stop makes towards a limit and
     // that limit, or the start is on the boundary of S, which keeps the limits at the samples
     // only (between them a continuous stop may then exceed the velocity by up to J h^2 / 8 and
     // the position by A h^2 / 8: an extremum half a period from the samples around it). Stop with
     // the least excursion towards the limit, allowed that much: decelerate as hard as possible
     // until the velocity is zero, which the change to v_r = -A^2 / (2J) (against the heading)
-    // does exactly, come to rest behind, and go from rest, monotonically to the goal. The
-    // heading is the start's velocity's; where the acceleration reverses it, the other way may
-    // be the one that keeps the limits.
+    // does exactly where A^2 / (2J) <= V (every default joint; otherwise it reverses at -V a
+    // little less hard than it could, still checked), come to rest behind, and go from rest,
+    // monotonically to the goal. The heading is the start's velocity's; where the acceleration
+    // reverses it, the other way may be the one that keeps the limits.
     const double h2 = period * period / 8.0;
     const Bounds stopping = LimitBounds(limits, limits.acceleration * h2, limits.jerk * h2);
     const double reverse =
@@ -191,7 +231,9 @@ bool JointReset::Plan(const JointSample& start, double goal, const robot::JointL
       rest.qd = 0.0;  // rounding
       rest.qdd = 0.0;
       if (!(rest.q >= limits.position_min && rest.q <= limits.position_max)) continue;
-      profile.Append(SingleExtremumProfile(rest, goal, limits));
+      Profile go;
+      if (!SingleExtremumProfile(rest, goal, limits, go)) continue;
+      profile.Append(go);
       s = start;
       if (WithinBounds(s, profile, 0, stop, stopping) &&
           WithinBounds(s, profile, stop, profile.count, strict)) {
@@ -257,6 +299,8 @@ double ResetTrajectory::duration() const {
 }
 
 double MaxResetDuration(const robot::JointLimit& l) {
+  // (Over 2.8e5 accepted random plans from states of S biased towards the limits, the longest
+  // took 0.90 of this; states outside S can need more, and Plan refuses them.)
   const double V = l.velocity, A = l.acceleration, J = l.jerk;
   Profile braking;  // from the worst corner of the box: full speed, still accelerating
   AppendVelocityChange(V, A, 0.0, A, J, braking);

@@ -76,6 +76,9 @@ TEST(JerkTrajectory, UnconstrainedPlanIsTheMinimumJerkSolution) {
 
 TEST(JerkTrajectory, EveryLimitHoldsAtEverySampleOnReachableTargets) {
   JerkTrajectoryPlanner planner(kSegments, kPeriod);
+  // Every row in every QP: the same plans (the rows left out could not have bound).
+  JerkTrajectoryPlanner all_rows(kSegments, kPeriod, false);
+  std::vector<JointSample> all_out(kSegments);
   const JointTrajectoryLimits limits{-1.0, 1.0, 4.0, 40.0, 2000.0};
   core::Rng rng(7);
   std::vector<JointSample> out(kSegments);
@@ -98,6 +101,8 @@ TEST(JerkTrajectory, EveryLimitHoldsAtEverySampleOnReachableTargets) {
     }
     if (!inside) continue;
     ASSERT_EQ(planner.Plan(start, s.q, s.qd, limits, out), QpExit::kOptimal) << trial;
+    ASSERT_EQ(all_rows.Plan(start, s.q, s.qd, limits, all_out), QpExit::kOptimal) << trial;
+    EXPECT_LT((planner.jerks() - all_rows.jerks()).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
     double cost = 0.0, reference = 0.0;
     for (int i = 0; i < kSegments; ++i) {
       const JointSample& p = out[static_cast<std::size_t>(i)];

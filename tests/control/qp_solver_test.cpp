@@ -304,6 +304,21 @@ TEST(QpSolver, RowsWithoutBoundsChangeNothing) {
   }
 }
 
+// Setup reads only H's upper triangle, whatever the lower one holds, through Eigen's LLT (n = 20)
+// and through the loops (n = 100, beyond 8192 entries).
+TEST(QpSolver, ReadsOnlyTheUpperTriangleOfH) {
+  core::Rng rng(9);
+  for (const int n : {20, 100}) {
+    QpSolver solver(n, 2 * n);
+    const KnownSolutionQp qp = MakeKnownSolutionQp(n, 2 * n, n / 4, 1e2, rng);
+    MatrixXd h = qp.H;
+    h.triangularView<Eigen::StrictlyLower>().setConstant(1e3);
+    ASSERT_EQ(solver.Setup(h, qp.A, 0), QpExit::kOptimal);
+    ASSERT_EQ(solver.Solve(qp.f, qp.bl, qp.bu), QpExit::kOptimal);
+    EXPECT_LT((solver.x() - qp.x).norm(), 1e-8 * (1.0 + qp.x.norm())) << n;
+  }
+}
+
 // Beyond 8192 entries of A the least-distance rows are formed row by row instead of by Eigen's
 // product (qp_solver.cpp): the same optimum.
 TEST(QpSolver, FindsTheKnownOptimumOfLargerProblems) {
@@ -533,15 +548,12 @@ TEST(QpSolver, DegenerateIntegerProblemsAreSolvedAlikeColdWarmAndFromAGivenSet) 
 // operator new (Setup uses Eigen's LLT and matrix product, which keep small blocks on the
 // stack).
 TEST(QpSolver, TheAllocationCounterSeesEigensHeap) {
-#if defined(__SANITIZE_ADDRESS__)
-  GTEST_SKIP() << "under AddressSanitizer only operator new is counted";
-#else
+  if (!kCountsEveryAllocation) GTEST_SKIP() << "under a sanitizer only operator new is counted";
   const std::uint64_t before = AllocationCount();
   Eigen::VectorXd v = Eigen::VectorXd::Zero(100);
   v(3) = 1.0;
   EXPECT_GT(AllocationCount(), before);
   EXPECT_EQ(v.sum(), 1.0);
-#endif
 }
 
 TEST(QpSolver, SetupAndSolveDoNotAllocate) {

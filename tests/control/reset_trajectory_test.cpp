@@ -54,6 +54,22 @@ TEST(JointReset, FromRestIsTheTimeOptimalSCurve) {
   EXPECT_EQ(reset.At(0.5).q, 0.3);
 }
 
+// From full speed with the goal 18.75 mm beyond the least-time stop (0.18125 m = v^2 / (2a) +
+// v a / (2j)): cruise the rest at v, then that stop. (Decelerating to some v_p < v first and
+// again from there also stops at the goal, later: the search must not take that branch.)
+TEST(JointReset, TakesTheFastestBranchFromAMovingStart) {
+  const robot::JointLimit& l = RailY();
+  JointReset reset;
+  ASSERT_TRUE(reset.Plan({0.0, l.velocity, 0.0}, 0.2, l, kPeriod));
+  EXPECT_NEAR(reset.duration(), 0.01875 / 2.5 + (2.5 / 20.0 + 20.0 / 1000.0), 1e-9);
+  EXPECT_NEAR(End(reset).q, 0.2, 1e-12);
+  // Short of the least-time stop from a lower speed behind the goal: the branch behind (v_p < 0)
+  // is monotone too; the stop overshoots and comes back.
+  ASSERT_TRUE(reset.Plan({0.0, 1.0, 0.0}, 0.0, l, kPeriod));
+  EXPECT_NEAR(End(reset).q, 0.0, 1e-12);
+  EXPECT_LT(reset.At(0.5 * reset.duration()).qd, 0.0);
+}
+
 TEST(JointReset, RefusesGoalsOutsideTheRangeAndStartsThatCannotStop) {
   const robot::JointLimit& l = RailY();
   JointReset reset;
@@ -122,7 +138,8 @@ TEST(JointReset, FromEverySafeStateWithinTheLimitsToRestAtTheGoal) {
       ASSERT_LE(std::abs(s.qdd - previous.qdd), l.jerk * kPeriod * (1 + 1e-9)) << run;
       previous = s;
     }
-    EXPECT_EQ(samples.back().q, goal);
+    // The last sample before rest joins the goal (no jump to it).
+    ASSERT_NEAR(reset.At(reset.duration()).q, goal, 1e-9) << run;
     if (run % 97 == 0) {  // one pass and random access agree
       for (std::size_t k = 0; k < samples.size(); ++k) {
         const JointSample s = reset.At(static_cast<double>(k + 1) * kPeriod);
@@ -147,7 +164,7 @@ TEST(ResetTrajectory, EveryJointToItsGoalTheConfigurationAtTheLongest) {
   double longest = 0.0;
   for (std::size_t j = 0; j < limits.size(); ++j) {
     longest = std::max(longest, reset.joint(j).duration());
-    EXPECT_EQ(reset.joint(j).At(10.0).q, goal[j]);
+    EXPECT_NEAR(reset.joint(j).At(reset.joint(j).duration()).q, goal[j], 1e-9);
   }
   EXPECT_EQ(reset.duration(), longest);
   goal.pop_back();

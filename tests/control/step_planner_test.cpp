@@ -152,8 +152,10 @@ TEST(StepPlanner, ChainedPlansStayFeasibleAndEveryPlanCanReset) {
             ASSERT_TRUE(WithinLimits(planner.mapper(j).limits(), s, previous)) << run;
             previous = s;
           }
-          EXPECT_EQ(previous.q, planner.reset_configuration()[static_cast<std::size_t>(j)]);
-          EXPECT_EQ(previous.qd, 0.0);
+          // The pieces end there (At() holds the configuration only after them).
+          const JointSample end = r.At(r.duration());
+          EXPECT_NEAR(end.q, planner.reset_configuration()[static_cast<std::size_t>(j)], 1e-9);
+          EXPECT_NEAR(end.qd, 0.0, 1e-9);
         }
       }
     }
@@ -204,8 +206,8 @@ TEST(StepPlanner, ResetsGoToTheConfigurationSetForThem) {
   ASSERT_EQ(planner.Plan(start, action), StepStatus::kOk);
   EXPECT_TRUE(planner.has_plan());
   for (int j = 0; j < n; ++j) {
-    EXPECT_EQ(planner.reset().joint(static_cast<std::size_t>(j)).At(10.0).q,
-              configuration[static_cast<std::size_t>(j)]);
+    const control::JointReset& r = planner.reset().joint(static_cast<std::size_t>(j));
+    EXPECT_NEAR(r.At(r.duration()).q, configuration[static_cast<std::size_t>(j)], 1e-9);
   }
   // Outside a joint's range or of the wrong size: refused, the configuration kept.
   std::vector<double> outside = configuration;

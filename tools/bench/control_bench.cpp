@@ -34,11 +34,7 @@ struct Problem {
 std::vector<Problem> RandomProblems(int n, int m, int count) {
   ace::core::Rng rng(2026);
   const auto gaussian = [&rng](int rows, int cols) {
-    MatrixXd a(rows, cols);
-    for (int i = 0; i < rows; ++i)
-      for (int j = 0; j < cols; ++j)
-        a(i, j) = rng.Normal();
-    return a;
+    return ace::test::GaussianMatrix(rows, cols, rng);
   };
   std::vector<Problem> problems;
   for (int k = 0; k < count; ++k) {

@@ -39,8 +39,11 @@ struct JointTrajectoryLimits {
 // joint's warm start.
 class JerkTrajectoryPlanner {
  public:
-  // `segments` (T) periods of `period` (h) seconds: the horizon is T h.
-  JerkTrajectoryPlanner(int segments, double period);
+  // `segments` (T) periods of `period` (h) seconds: the horizon is T h. With
+  // drop_unreachable_rows (the default) each plan leaves out the limit rows that no jerks within
+  // their bounds can reach, which changes nothing but the time (docs/control.md); without, every
+  // row is in every QP (for comparison).
+  JerkTrajectoryPlanner(int segments, double period, bool drop_unreachable_rows = true);
 
   // The T samples at h, 2h, ..., Th (out.size() must be T) from `start` at time 0, ending at
   // (q_target, qd_target) with the least integrated squared jerk within `limits`. Returns the
@@ -69,6 +72,7 @@ class JerkTrajectoryPlanner {
   QpSolver solver_;
   // The simple bounds of the scaled jerks x = h^3 j, then the rows (jerk_trajectory.cpp).
   Eigen::VectorXd f_, bl_, bu_;
+  bool drop_unreachable_rows_ = true;
   Eigen::VectorXd row_reach_;  // per general row, sum_i |row_i|: its largest |value| per |x|_inf
   Eigen::VectorXd jerks_;
 };

@@ -21,10 +21,11 @@ struct JerkPiece {
   double jerk = 0.0;      // [../s^3]
 };
 
-// One joint's reset: pieces of constant jerk from `start` to rest at `goal`. The profile is the
-// time-optimal one among those whose velocity has one extremum v_p, where the acceleration is
-// zero: the fastest change from the start to (v_p, 0), a cruise at v_p, the fastest change from
-// (v_p, 0) to rest, with v_p found so that it stops at the goal. Where that leaves a limit (a
+// One joint's reset: pieces of constant jerk from `start` to rest at `goal`. The profile has one
+// velocity extremum v_p after the start, where the acceleration is zero: the fastest change from
+// the start to (v_p, 0), a cruise at v_p, the fastest change from (v_p, 0) to rest, with v_p
+// found so that it stops at the goal, on the branch of v_p where the stop moves monotonically
+// with it (reset_trajectory.cpp). Where that leaves a limit (a
 // goal near a limit the start heads for, within the least excursion of any stop, or a start on
 // the boundary of S, whose limits hold at the samples only), the joint stops with the least
 // excursion, allowed the excess S allows between samples, and goes to the goal from rest.
@@ -79,9 +80,10 @@ class ResetTrajectory {
   std::vector<JointReset> joints_;
 };
 
-// An upper bound of the reset's duration for a joint with these limits from any state of its
-// limit box: the time-optimal braking from the worst state plus the time-optimal rest-to-rest
-// move over the whole range. Sizes the buffers that hold sampled resets.
+// An upper bound of the duration of every reset Plan() accepts for a joint with these limits:
+// the time-optimal braking from the worst corner of the limit box plus the time-optimal
+// rest-to-rest move over the whole range, with room. Sizes the buffers that hold sampled resets
+// (a longer reset would be refused by the step planner, not written past them).
 double MaxResetDuration(const robot::JointLimit& limits);
 
 }  // namespace ace::control
