@@ -1,7 +1,7 @@
 // One policy step of the controller for all joints (issue 6): the action becomes each joint's
 // mapped target (action_mapper.hpp), the jerk-minimising QP turns it into the 1 kHz setpoints of
 // the horizon (jerk_trajectory.hpp), and every setpoint is checked against the limits, and with
-// a collision model the plan and its braking against the robot's collision geometry
+// a collision model the plan and its reset against the robot's collision geometry
 // (collision_check.hpp), before the plan is accepted. With every plan comes its reset: the near
 // time-optimal trajectory from the plan's terminal state to rest at the reset configuration
 // (reset_trajectory.hpp), checked with the plan. It is what the robot executes when the episode
