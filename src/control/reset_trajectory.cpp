@@ -112,8 +112,10 @@ bool SingleExtremumProfile(const JointSample& start, double goal, const robot::J
     std::swap(lo, hi);
     std::swap(miss_lo, miss_hi);
   }
-  double vp = lo;
-  double m = miss_lo;
+  // From the end nearer the goal: a goal on an end's stop (to rounding) is that end, not a
+  // bisection towards it.
+  double vp = std::abs(miss_hi) < std::abs(miss_lo) ? hi : lo;
+  double m = std::abs(miss_hi) < std::abs(miss_lo) ? miss_hi : miss_lo;
   int side = 0;
   for (int i = 0; i < kMaxRootIterations && std::abs(m) > kPositionTolerance; ++i) {
     vp = (lo * miss_hi - hi * miss_lo) / (miss_hi - miss_lo);
