@@ -368,11 +368,6 @@ JointActionMapper::SafeSet JointActionMapper::BuildSafeSet(double rho, int strid
   return set;
 }
 
-JointTrajectoryLimits JointActionMapper::trajectory_limits() const {
-  return {limits_.position_min, limits_.position_max, limits_.velocity, limits_.acceleration,
-          limits_.jerk};
-}
-
 void JointActionMapper::Region(const JointSample& x0, FeasibleRegion& region) const {
   const double V = limits_.velocity;
   const double A = limits_.acceleration;

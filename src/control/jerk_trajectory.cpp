@@ -69,14 +69,14 @@ JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period,
 }
 
 QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, double qd_target,
-                                   const JointTrajectoryLimits& limits, std::span<JointSample> out,
+                                   const robot::JointLimit& limits, std::span<JointSample> out,
                                    bool warm_start) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   return Plan(start, q_target, qd_target, Interval{-kInf, kInf}, limits, out, warm_start);
 }
 
 QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, double qd_target,
-                                   Interval qdd_target, const JointTrajectoryLimits& limits,
+                                   Interval qdd_target, const robot::JointLimit& limits,
                                    std::span<JointSample> out, bool warm_start) {
   const int T = segments_;
   const double h = period_;

@@ -2,6 +2,7 @@
 #include "ace/control/reset_trajectory.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace ace::control {
@@ -22,7 +23,9 @@ struct Profile {
   int count = 0;
 
   void Add(double duration, double jerk) {
-    if (duration > 0.0) pieces[static_cast<std::size_t>(count++)] = {duration, jerk};
+    if (duration <= 0.0) return;
+    assert(count < JointReset::kMaxPieces);  // at most 3 + 3 + 3 + 1 + 3 by construction
+    pieces[static_cast<std::size_t>(count++)] = {duration, jerk};
   }
   void Append(const Profile& other) {
     for (int i = 0; i < other.count; ++i) {

@@ -121,8 +121,8 @@ StepStatus StepPlanner::Plan(std::span<const JointSample> start, std::span<const
     // twice that, never so far as to lose the witness.
     const Interval qdd{std::min(target.qdd.lo + 2.0 * qdd_tolerance_, target.witness_qdd),
                        std::max(target.qdd.hi - 2.0 * qdd_tolerance_, target.witness_qdd)};
-    const QpExit exit = planners_[ju].Plan(start[ju], target.q, target.qd, qdd,
-                                           mapper.trajectory_limits(), scratch_, warm_start);
+    const QpExit exit = planners_[ju].Plan(start[ju], target.q, target.qd, qdd, mapper.limits(),
+                                           scratch_, warm_start);
     qp_iterations_ += planners_[ju].solver().iterations();
     if (exit != QpExit::kOptimal) return StepStatus::kQpFailed;
     // The safety check of every setpoint before the plan can be accepted.

@@ -130,7 +130,7 @@ TEST(ActionMapper, EveryVertexOfTheRegionIsReachable) {
         ASSERT_EQ(mapper.Map(x, region, a_q, a_qd, t), MapStatus::kOk);
         EXPECT_NEAR(t.q, p.x(), 1e-12);
         EXPECT_NEAR(t.qd, p.y(), 1e-12);
-        EXPECT_EQ(planner.Plan(x, t.q, t.qd, t.qdd, mapper.trajectory_limits(), out, false),
+        EXPECT_EQ(planner.Plan(x, t.q, t.qd, t.qdd, mapper.limits(), out, false),
                   QpExit::kOptimal)
             << n << " vertex " << v;
       }

@@ -18,7 +18,6 @@ namespace {
 
 using control::JerkTrajectoryPlanner;
 using control::JointSample;
-using control::JointTrajectoryLimits;
 using control::QpExit;
 
 constexpr int kSegments = 32;
@@ -38,8 +37,8 @@ JointSample Simulate(JointSample s, const std::vector<double>& jerks, double h) 
   return s;
 }
 
-JointTrajectoryLimits Wide() {
-  return {-100.0, 100.0, 1e3, 1e5, 1e9};
+robot::JointLimit Wide() {
+  return {"wide", -100.0, 100.0, 1e3, 1e5, 1e9};
 }
 
 TEST(JerkTrajectory, UnconstrainedPlanIsTheMinimumJerkSolution) {
@@ -79,7 +78,7 @@ TEST(JerkTrajectory, EveryLimitHoldsAtEverySampleOnReachableTargets) {
   // Every row in every QP: the same plans (the rows left out could not have bound).
   JerkTrajectoryPlanner all_rows(kSegments, kPeriod, false);
   std::vector<JointSample> all_out(kSegments);
-  const JointTrajectoryLimits limits{-1.0, 1.0, 4.0, 40.0, 2000.0};
+  const robot::JointLimit limits{"joint", -1.0, 1.0, 4.0, 40.0, 2000.0};
   core::Rng rng(7);
   std::vector<JointSample> out(kSegments);
   int active = 0, accepted = 0;
@@ -148,7 +147,7 @@ JointSample BangBangTarget(const JointSample& start, double jerk, unsigned patte
 TEST(JerkTrajectory, ConsecutivePlansJoinAndWarmStartsAreShort) {
   JerkTrajectoryPlanner warm(kSegments, kPeriod);
   JerkTrajectoryPlanner cold(kSegments, kPeriod);
-  const JointTrajectoryLimits limits{-2.0, 2.0, 4.0, 40.0, 150.0};
+  const robot::JointLimit limits{"joint", -2.0, 2.0, 4.0, 40.0, 150.0};
   std::vector<JointSample> out(kSegments), cold_out(kSegments);
   JointSample start{0.0, 0.0, 0.0};
   int warm_iterations = 0, cold_iterations = 0, active = 0;
@@ -176,7 +175,7 @@ TEST(JerkTrajectory, ConsecutivePlansJoinAndWarmStartsAreShort) {
 
 TEST(JerkTrajectory, UnreachableTargetsAreInfeasible) {
   JerkTrajectoryPlanner planner(kSegments, kPeriod);
-  const JointTrajectoryLimits limits{-1.0, 1.0, 4.0, 40.0, 2000.0};
+  const robot::JointLimit limits{"joint", -1.0, 1.0, 4.0, 40.0, 2000.0};
   std::vector<JointSample> out(kSegments, JointSample{9.0, 9.0, 9.0});
   // 0.5 rad in 32 ms needs far more than 4 rad/s.
   EXPECT_EQ(planner.Plan({0.0, 0.0, 0.0}, 0.5, 0.0, limits, out), QpExit::kInfeasible);
@@ -189,7 +188,7 @@ TEST(JerkTrajectory, UnreachableTargetsAreInfeasible) {
 
 TEST(JerkTrajectory, PlanningDoesNotAllocate) {
   JerkTrajectoryPlanner planner(kSegments, kPeriod);
-  const JointTrajectoryLimits limits{-2.0, 2.0, 4.0, 40.0, 150.0};
+  const robot::JointLimit limits{"joint", -2.0, 2.0, 4.0, 40.0, 150.0};
   std::vector<JointSample> out(kSegments);
   JointSample start{0.0, 0.0, 0.0};
   int optimal = 0;

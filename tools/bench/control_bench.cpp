@@ -133,7 +133,7 @@ BENCHMARK(BM_QpDaqpStyleCold)->Arg(5)->Arg(10)->Arg(15)->Arg(20);
 // plan's working set.
 void RunJerkPlans(benchmark::State& state, bool warm) {
   ace::control::JerkTrajectoryPlanner planner(32, 0.001);
-  const ace::control::JointTrajectoryLimits limits{-2.0, 2.0, 4.5, 40.0, 2000.0};
+  const ace::robot::JointLimit limits{"shoulder_lift", -2.0, 2.0, 4.5, 40.0, 2000.0};
   std::vector<ace::control::JointSample> out(32);
   const double w = 2.0;  // [rad/s] of the target's motion
   ace::control::JointSample start{0.0, 0.5 * w, 0.0};

@@ -119,7 +119,6 @@ class JointActionMapper {
   double BrakingJerk(const JointSample& x) const { return -(k_(0) * x.qd + k_(1) * x.qdd); }
 
   const robot::JointLimit& limits() const { return limits_; }
-  JointTrajectoryLimits trajectory_limits() const;
   int segments() const { return segments_; }
   double period() const { return period_; }
   double braking_pole() const { return rho_; }

@@ -11,6 +11,7 @@
 
 #include "ace/control/joint_constraints.hpp"
 #include "ace/control/qp_solver.hpp"
+#include "ace/robot/joint_limits.hpp"
 
 namespace ace::control {
 
@@ -26,14 +27,6 @@ inline JointSample AfterConstantJerk(const JointSample& s, double jerk, double d
   return {s.q + dt * s.qd + 0.5 * dt * dt * s.qdd + dt * dt * dt / 6.0 * jerk,
           s.qd + dt * s.qdd + 0.5 * dt * dt * jerk, s.qdd + dt * jerk};
 }
-
-struct JointTrajectoryLimits {
-  double position_min = 0.0;
-  double position_max = 0.0;
-  double velocity = 0.0;      // |qd| <= velocity
-  double acceleration = 0.0;  // |qdd| <= acceleration
-  double jerk = 0.0;          // |qddd| <= jerk
-};
 
 // Plans one joint. Not thread-safe (the solver's workspace); one planner per joint keeps each
 // joint's warm start.
@@ -51,13 +44,11 @@ class JerkTrajectoryPlanner {
   // feasible-action mapper exists to prevent it); `out` is written only when kOptimal. With
   // warm_start the previous plan's active set starts the solve. Does not allocate.
   QpExit Plan(const JointSample& start, double q_target, double qd_target,
-              const JointTrajectoryLimits& limits, std::span<JointSample> out,
-              bool warm_start = true);
+              const robot::JointLimit& limits, std::span<JointSample> out, bool warm_start = true);
   // The same with the terminal acceleration kept in `qdd_target` (the feasible-action mapper's
   // safe-set interval at the target; see action_mapper.hpp).
   QpExit Plan(const JointSample& start, double q_target, double qd_target, Interval qdd_target,
-              const JointTrajectoryLimits& limits, std::span<JointSample> out,
-              bool warm_start = true);
+              const robot::JointLimit& limits, std::span<JointSample> out, bool warm_start = true);
 
   int segments() const { return segments_; }
   double period() const { return period_; }
