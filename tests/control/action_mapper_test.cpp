@@ -65,11 +65,12 @@ TEST(ActionMapper, SafeSetSizesForTheDefaultLimits) {
     const double optimal = control::JointConstraintSet(l).StoppingDistance(l.velocity);
     EXPECT_GT(mapper.BrakingDistance(l.velocity), optimal);
     EXPECT_LT(mapper.BrakingDistance(l.velocity), 1.7 * optimal);
-    std::printf("%s rho %.2f k (%.4g, %.4g) |S_va| %d |S_q| %d braking distance at V %.4f, "
-                "time-optimal %.4f\n",
-                l.name.c_str(), mapper.braking_pole(), mapper.gain_velocity(),
-                mapper.gain_acceleration(), mapper.velocity_acceleration_constraints(),
-                mapper.position_constraints(), mapper.BrakingDistance(l.velocity), optimal);
+    std::printf(
+        "%s rho %.2f k (%.4g, %.4g) |S_va| %d |S_q| %d braking distance at V %.4f, "
+        "time-optimal %.4f\n",
+        l.name.c_str(), mapper.braking_pole(), mapper.gain_velocity(), mapper.gain_acceleration(),
+        mapper.velocity_acceleration_constraints(), mapper.position_constraints(),
+        mapper.BrakingDistance(l.velocity), optimal);
   }
 }
 
@@ -130,8 +131,7 @@ TEST(ActionMapper, EveryVertexOfTheRegionIsReachable) {
         ASSERT_EQ(mapper.Map(x, region, a_q, a_qd, t), MapStatus::kOk);
         EXPECT_NEAR(t.q, p.x(), 1e-12);
         EXPECT_NEAR(t.qd, p.y(), 1e-12);
-        EXPECT_EQ(planner.Plan(x, t.q, t.qd, t.qdd, mapper.limits(), out, false),
-                  QpExit::kOptimal)
+        EXPECT_EQ(planner.Plan(x, t.q, t.qd, t.qdd, mapper.limits(), out, false), QpExit::kOptimal)
             << n << " vertex " << v;
       }
     }

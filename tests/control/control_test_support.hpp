@@ -5,6 +5,7 @@
 #include <string>
 
 #include "ace/control/action_mapper.hpp"
+#include "ace/control/reset_trajectory.hpp"
 #include "ace/core/config.hpp"
 #include "ace/core/random.hpp"
 #include "ace/robot/joint_limits.hpp"
@@ -46,6 +47,15 @@ inline control::JointSample RandomSafeState(const control::JointActionMapper& ma
     }
     return at(inside);
   }
+}
+
+// Where a reset's pieces end, integrated here from its start (At() and Sample() hold the goal
+// after the last piece whatever the pieces do).
+inline control::JointSample End(const control::JointReset& reset) {
+  control::JointSample s = reset.start();
+  for (const auto& piece : reset.pieces())
+    s = control::AfterConstantJerk(s, piece.jerk, piece.duration);
+  return s;
 }
 
 }  // namespace ace::test

@@ -152,8 +152,8 @@ TEST(StepPlanner, ChainedPlansStayFeasibleAndEveryPlanCanReset) {
             ASSERT_TRUE(WithinLimits(planner.mapper(j).limits(), s, previous)) << run;
             previous = s;
           }
-          // The pieces end there (At() holds the configuration only after them).
-          const JointSample end = r.At(r.duration());
+          // The pieces end there (At() holds the configuration after them regardless).
+          const JointSample end = End(r);
           EXPECT_NEAR(end.q, planner.reset_configuration()[static_cast<std::size_t>(j)], 1e-9);
           EXPECT_NEAR(end.qd, 0.0, 1e-9);
         }
@@ -207,7 +207,7 @@ TEST(StepPlanner, ResetsGoToTheConfigurationSetForThem) {
   EXPECT_TRUE(planner.has_plan());
   for (int j = 0; j < n; ++j) {
     const control::JointReset& r = planner.reset().joint(static_cast<std::size_t>(j));
-    EXPECT_NEAR(r.At(r.duration()).q, configuration[static_cast<std::size_t>(j)], 1e-9);
+    EXPECT_NEAR(End(r).q, configuration[static_cast<std::size_t>(j)], 1e-9);
   }
   // Outside a joint's range or of the wrong size: refused, the configuration kept.
   std::vector<double> outside = configuration;

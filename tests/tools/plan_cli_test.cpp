@@ -80,6 +80,17 @@ TEST(PlanCli, PrintsTheSetpointsAndTheResetAsJsonLines) {
     EXPECT_EQ(lines.back()["q"][j].get<double>(), ready[static_cast<std::size_t>(j)]);
     EXPECT_EQ(lines.back()["qd"][j].get<double>(), 0.0);
   }
+  // Continuous from the last setpoint to the held configuration: no line moves a joint further
+  // than its velocity limit (config/default.yaml) allows in 1 ms (the last line is held, so a
+  // reset that stopped short of it would jump there).
+  const double velocity[8] = {2.5, 2.0, 4.5, 4.5, 5.5, 7.5, 7.5, 9.5};
+  for (std::size_t k = 33; k < lines.size(); ++k) {
+    for (int j = 0; j < 8; ++j) {
+      EXPECT_LE(std::abs(lines[k]["q"][j].get<double>() - lines[k - 1]["q"][j].get<double>()),
+                velocity[j] * 1e-3 * (1.0 + 1e-9))
+          << "line " << k << " joint " << j;
+    }
+  }
 }
 
 TEST(PlanCli, ResetsToTheRequestedConfiguration) {

@@ -245,7 +245,9 @@ void RunControlSteps(benchmark::State& state, bool smooth, bool warm, bool colli
     state.counters["p50_us"] = micros[micros.size() / 2];
     state.counters["p99_us"] = micros[micros.size() * 99 / 100];
   }
-  state.counters["failures"] = static_cast<double>(failures);
+  // Refused plans per 1000 steps (a rate: the number of steps is Google Benchmark's choice).
+  state.counters["refused_per_1000"] =
+      1000.0 * static_cast<double>(failures) / static_cast<double>(state.iterations());
   state.counters["qp_iterations"] =
       static_cast<double>(qp_iterations) / static_cast<double>(state.iterations());
   state.counters["collision_queries"] =
@@ -273,7 +275,7 @@ void BM_ControlStepSmoothWarm(benchmark::State& state) {
 BENCHMARK(BM_ControlStepSmoothWarm);
 
 // With the collision check of every plan and its reset (margin 5 mm), from the ready pose;
-// a refused plan restarts the run there (failures counts them).
+// a refused plan restarts the run there (refused_per_1000 counts them).
 void BM_ControlStepJumpingColdCollision(benchmark::State& state) {
   RunControlSteps(state, false, false, true);
 }
