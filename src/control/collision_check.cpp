@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 #include <stdexcept>
 
 namespace ace::control {
@@ -10,7 +11,7 @@ namespace {
 
 // A pair whose distance is bounded below by this much beyond the margin is not evaluated again
 // at the next query (its bound is used instead) [m].
-constexpr double kComfortable = 0.05;
+constexpr double kComfortable = 0.2;
 
 }  // namespace
 
@@ -37,9 +38,100 @@ PathCollisionChecker::PathCollisionChecker(const robot::CollisionModel& model,
   if (!(margin >= 0.0)) throw std::invalid_argument("PathCollisionChecker: margin < 0");
   q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(joints_));
   distances_.assign(pairs_, 0.0);
-  strayed_.assign(joints_, 0.0);
-  weights_.assign(joints_, 0.0);
   evaluate_.assign(pairs_, 1);
+  local_arms_.assign(pairs_ * joints_, 0.0);
+  local_known_.assign(pairs_, 0);
+  tight_.reserve(pairs_);
+  arm_matrix_ =
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          arms_.data(), static_cast<Eigen::Index>(pairs_), static_cast<Eigen::Index>(joints_));
+  const auto np = static_cast<Eigen::Index>(pairs_);
+  const auto nj = static_cast<Eigen::Index>(joints_);
+  slack_ = Eigen::VectorXd::Zero(np);
+  moved_ = Eigen::VectorXd::Zero(np);
+  loose_inverse_ = Eigen::VectorXd::Zero(np);
+  tight_inverse_ = Eigen::VectorXd::Zero(np);
+  step_ = Eigen::VectorXd::Zero(nj);
+  weights_ = Eigen::RowVectorXd::Zero(nj);
+  loose_weights_ = Eigen::RowVectorXd::Zero(nj);
+}
+
+double PathCollisionChecker::Query(const double* q, bool all_pairs) const {
+  const auto nj = static_cast<Eigen::Index>(joints_);
+  const Eigen::Map<const Eigen::VectorXd> to(q, nj);
+  Eigen::Map<Eigen::VectorXd> distances(distances_.data(), static_cast<Eigen::Index>(pairs_));
+  // The pairs to evaluate: all, or those whose distance, bounded from below by the last value
+  // minus how far the pair can have closed in since (sum_j r_pj |dq_j|), is not comfortably
+  // clear. The others keep that lower bound, which certifies as well as the distance itself, only
+  // more cautiously.
+  if (all_pairs) {
+    std::fill(evaluate_.begin(), evaluate_.end(), 1);
+  } else {
+    step_ = (to - q_).cwiseAbs();
+    moved_.noalias() = arm_matrix_ * step_;
+    distances -= moved_;
+    for (std::size_t p = 0; p < pairs_; ++p)
+      evaluate_[p] = distances_[p] < margin_ + kComfortable ? 1 : 0;
+  }
+  q_ = to;
+  model_->PairDistances(q_, evaluate_, distances_);
+  std::fill(local_known_.begin(), local_known_.end(), 0);
+  const double nearest = distances.minCoeff();
+  if (nearest > margin_) {
+    // The sufficient tests of Certifies: sum_j w_j bound_j < 1 with w_j the largest
+    // r_pj / (d_p - margin) over all pairs, and the same over the comfortably clear pairs only
+    // (the others are then tested one by one).
+    slack_ = distances.array() - margin_;
+    tight_.clear();
+    for (std::size_t p = 0; p < pairs_; ++p) {
+      const auto i = static_cast<Eigen::Index>(p);
+      const bool tight = distances_[p] < margin_ + kComfortable;
+      if (tight) tight_.push_back(p);  // within the capacity reserved for every pair
+      loose_inverse_(i) = tight ? 0.0 : 1.0 / slack_(i);
+      tight_inverse_(i) = tight ? 1.0 / slack_(i) : 0.0;
+    }
+    loose_weights_ = (arm_matrix_.array().colwise() * loose_inverse_.array()).colwise().maxCoeff();
+    weights_ = loose_weights_.cwiseMax(
+        (arm_matrix_.array().colwise() * tight_inverse_.array()).colwise().maxCoeff().matrix());
+  }
+  return nearest;
+}
+
+bool PathCollisionChecker::PairCertifies(std::size_t p, double moved) const {
+  const std::size_t n = joints_;
+  const double slack = slack_(static_cast<Eigen::Index>(p));
+  if (moved < slack) return true;
+  // The lever arms at the query itself (robot::CollisionModel::PairLeverArmsAtLastQuery).
+  double* local = local_arms_.data() + p * n;
+  if (local_known_[p] == 0) {
+    model_->PairLeverArmsAtLastQuery(p, std::span<double>(local, n));
+    local_known_[p] = 1;
+  }
+  double refined = 0.0;
+  for (std::size_t j = 0; j < n; ++j)
+    refined += local[j] * step_(static_cast<Eigen::Index>(j));
+  return refined < slack;
+}
+
+bool PathCollisionChecker::Certifies(const double* q, const double* excursion) const {
+  const auto nj = static_cast<Eigen::Index>(joints_);
+  // step_: the bound of how far each joint strays from the query over the stretch.
+  step_ = (Eigen::Map<const Eigen::VectorXd>(q, nj) - q_).cwiseAbs() +
+          Eigen::Map<const Eigen::VectorXd>(excursion, nj);
+  if (weights_.dot(step_) < 1.0) return true;
+  if (loose_weights_.dot(step_) < 1.0) {
+    for (const std::size_t p : tight_) {
+      if (!PairCertifies(p, arm_matrix_.row(static_cast<Eigen::Index>(p)).dot(step_))) {
+        return false;
+      }
+    }
+    return true;
+  }
+  moved_.noalias() = arm_matrix_ * step_;
+  for (std::size_t p = 0; p < pairs_; ++p) {
+    if (!PairCertifies(p, moved_(static_cast<Eigen::Index>(p)))) return false;
+  }
+  return true;
 }
 
 CollisionCheckResult PathCollisionChecker::Check(std::span<const double> positions,
@@ -52,37 +144,17 @@ CollisionCheckResult PathCollisionChecker::Check(std::span<const double> positio
       excursions.size() < static_cast<std::size_t>(knots) * n) {
     throw std::invalid_argument("PathCollisionChecker::Check: fewer values than knots x joints");
   }
-  const auto at = [&](std::span<const double> values, int k, std::size_t j) {
-    return values[static_cast<std::size_t>(k) * n + j];
+  // Stretch i: knot i and the motion from it to knot i + 1 (the last: whatever follows it).
+  const auto certifies = [&](int i) {
+    const std::size_t at = static_cast<std::size_t>(i) * n;
+    return Certifies(positions.data() + at, excursions.data() + at);
   };
-  int k = 0;
-  bool first = true;      // evaluate every pair: at the first knot ...
-  bool all_pairs = true;  // ... and again where the bounds alone cannot certify the next stretch
+  int done = 0;           // stretches 0 .. done - 1 are certified
+  bool all_pairs = true;  // at the first query, and again where bounds alone cannot certify
   for (;;) {
-    // The pairs to evaluate: at the first knot all; later those whose distance, bounded from
-    // below by the last value minus how far the pair can have closed in since (sum_j r_pj
-    // |dq_j|), is not comfortably clear. The others keep that lower bound, which certifies as
-    // well as the distance itself, only more cautiously.
-    for (std::size_t p = 0; p < pairs_; ++p) {
-      if (first) {
-        evaluate_[p] = 1;
-        continue;
-      }
-      const double* arm = arms_.data() + p * n;
-      double closed = 0.0;
-      for (std::size_t j = 0; j < n; ++j) {
-        closed += arm[j] * std::abs(at(positions, k, j) - q_(static_cast<Eigen::Index>(j)));
-      }
-      distances_[p] -= closed;
-      evaluate_[p] = all_pairs || distances_[p] < margin_ + kComfortable ? 1 : 0;
-    }
-    first = false;
-    const bool exact = all_pairs;
-    all_pairs = false;
-    for (std::size_t j = 0; j < n; ++j)
-      q_(static_cast<Eigen::Index>(j)) = at(positions, k, j);
-    model_->PairDistances(q_, evaluate_, distances_);
-    const double nearest = *std::min_element(distances_.begin(), distances_.end());
+    // A query where the certified part ends; it certifies the stretches after it one by one.
+    const int k = done;
+    const double nearest = Query(positions.data() + static_cast<std::size_t>(k) * n, all_pairs);
     result.min_clearance = result.queries == 0 ? nearest : std::min(result.min_clearance, nearest);
     ++result.queries;
     if (nearest <= margin_) {
@@ -90,41 +162,11 @@ CollisionCheckResult PathCollisionChecker::Check(std::span<const double> positio
       result.knot = k;
       return result;
     }
-    // A quick sufficient test per stretch: sum_j w_j strayed_j < 1 with w_j the largest
-    // r_pj / (d_p - margin) over the pairs; the exact per-pair test only where it fails.
-    std::fill(weights_.begin(), weights_.end(), 0.0);
-    for (std::size_t p = 0; p < pairs_; ++p) {
-      const double slack = distances_[p] - margin_;
-      const double* arm = arms_.data() + p * n;
-      for (std::size_t j = 0; j < n; ++j)
-        weights_[j] = std::max(weights_[j], arm[j] / slack);
-    }
-    std::fill(strayed_.begin(), strayed_.end(), 0.0);
-    int last = k;  // knots k .. last and the motion between them are certified
-    for (int i = k;; ++i) {
-      // The stretch from knot i to the next one (or to the end, after the last knot).
-      for (std::size_t j = 0; j < n; ++j) {
-        const double reach =
-            std::abs(at(positions, i, j) - q_(static_cast<Eigen::Index>(j))) + at(excursions, i, j);
-        strayed_[j] = std::max(strayed_[j], reach);
-      }
-      double quick = 0.0;
-      for (std::size_t j = 0; j < n; ++j)
-        quick += weights_[j] * strayed_[j];
-      bool certified = true;
-      for (std::size_t p = 0; p < pairs_ && certified && !(quick < 1.0); ++p) {
-        const double* arm = arms_.data() + p * n;
-        double moved = 0.0;
-        for (std::size_t j = 0; j < n; ++j)
-          moved += arm[j] * strayed_[j];
-        certified = moved < distances_[p] - margin_;
-      }
-      if (!certified) break;
-      if (i == knots - 1) return result;  // the whole path, and what follows it, is certified
-      last = i + 1;
-    }
-    if (last == k) {
-      if (!exact) {  // some distances were bounds: measure them all here before giving up
+    while (done < knots && certifies(done))
+      ++done;
+    if (done == knots) return result;  // the whole path, and what follows it, is certified
+    if (done == k) {
+      if (!all_pairs) {  // some distances were bounds: measure them all here before giving up
         all_pairs = true;
         continue;
       }
@@ -132,7 +174,7 @@ CollisionCheckResult PathCollisionChecker::Check(std::span<const double> positio
       result.knot = k;
       return result;
     }
-    k = last;
+    all_pairs = false;
   }
 }
 

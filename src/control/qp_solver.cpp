@@ -69,6 +69,8 @@ QpSolver::QpSolver(int max_n, int max_m, QpSettings settings)
       chol_(max_n_, max_n_),
       rows_(max_m_, max_n_),
       gram_(settings.gram ? max_m_ : 0, settings.gram ? max_m_ : 0),
+      row_begin_(static_cast<std::size_t>(max_m_), 0),
+      row_end_(static_cast<std::size_t>(max_m_), 0),
       norms2_(max_m_),
       norms_(max_m_),
       v_(max_n_),
@@ -180,10 +182,22 @@ QpExit QpSolver::Setup(const Eigen::Ref<const Eigen::MatrixXd>& H,
       }
     }
   }
+  long covered = 0;
   for (int i = 0; i < m_; ++i) {
     norms2_(i) = rows_.row(i).head(n_).squaredNorm();
     norms_(i) = std::sqrt(norms2_(i));
+    const double* row = RowOf(i);
+    int begin = 0;
+    int end = n_;
+    while (begin < end && row[begin] == 0.0)
+      ++begin;
+    while (end > begin && row[end - 1] == 0.0)
+      --end;
+    row_begin_[static_cast<std::size_t>(i)] = begin;
+    row_end_[static_cast<std::size_t>(i)] = end;
+    covered += end - begin;
   }
+  sparse_rows_ = 4 * covered < 3L * m_ * n_;
   if (settings_.gram) {
     for (int i = 0; i < m_; ++i) {
       for (int j = 0; j <= i; ++j)
@@ -218,8 +232,17 @@ bool QpSolver::TryAdd(int j, QpSide side) {
       settings_.gram ? gram_.data() + static_cast<std::ptrdiff_t>(j) * gram_.cols() : nullptr;
   for (int p = 0; p < k_; ++p) {
     const int i = working_[static_cast<std::size_t>(p)].index;
-    step_(p) =
-        (gram_j != nullptr ? gram_j[i] : Dot(row_j, RowOf(i), n_)) - Dot(LRow(p), step_.data(), p);
+    double g = 0.0;
+    if (gram_j != nullptr) {
+      g = gram_j[i];
+    } else {
+      const int begin = std::max(row_begin_[static_cast<std::size_t>(i)],
+                                 row_begin_[static_cast<std::size_t>(j)]);
+      const int end =
+          std::min(row_end_[static_cast<std::size_t>(i)], row_end_[static_cast<std::size_t>(j)]);
+      if (begin < end) g = Dot(row_j + begin, RowOf(i) + begin, end - begin);
+    }
+    step_(p) = g - Dot(LRow(p), step_.data(), p);
   }
   double pivot = norms2_(j);
   for (int p = 0; p < k_; ++p) {
@@ -426,10 +449,13 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
     const int m = m_;
     double* __restrict u = u_.data();
     std::fill(u, u + n, 0.0);
+    const int* row_begin = row_begin_.data();
+    const int* row_end = row_end_.data();
     for (int p = 0; p < k_; ++p) {
-      const double* __restrict row = RowOf(working_[static_cast<std::size_t>(p)].index);
+      const int i = working_[static_cast<std::size_t>(p)].index;
+      const double* __restrict row = RowOf(i);
       const double mu = mu_(p);
-      for (int c = 0; c < n; ++c)
+      for (int c = row_begin[i]; c < row_end[i]; ++c)
         u[c] += mu * row[c];
     }
     double* __restrict slack_w = slack_.data();
@@ -444,13 +470,22 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
       for (int l = 0; l < live_count_; ++l) {
         const int i = live_[static_cast<std::size_t>(l)];
         if (by_gram) {
+          // Four partial sums: the gathers are independent, the additions would chain.
           const double* g = gram_.data() + static_cast<std::ptrdiff_t>(i) * gram_.cols();
-          double sum = 0.0;
-          for (int p = 0; p < k_; ++p)
-            sum += mu[p] * g[members_[static_cast<std::size_t>(p)]];
-          slack_w[i] = sum;
+          const int* member = members_.data();
+          double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+          int p = 0;
+          for (; p + 4 <= k_; p += 4) {
+            s0 += mu[p] * g[member[p]];
+            s1 += mu[p + 1] * g[member[p + 1]];
+            s2 += mu[p + 2] * g[member[p + 2]];
+            s3 += mu[p + 3] * g[member[p + 3]];
+          }
+          for (; p < k_; ++p)
+            s0 += mu[p] * g[member[p]];
+          slack_w[i] = (s0 + s1) + (s2 + s3);
         } else {
-          slack_w[i] = Dot(RowOf(i), u, n);
+          slack_w[i] = Dot(RowOf(i) + row_begin[i], u + row_begin[i], row_end[i] - row_begin[i]);
         }
       }
     } else if (by_gram) {
@@ -464,6 +499,9 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
         for (int i = 0; i < m; ++i)
           slack_w[i] += mu * g[i];
       }
+    } else if (sparse_rows_) {
+      for (int i = 0; i < m; ++i)
+        slack_w[i] = Dot(RowOf(i) + row_begin[i], u + row_begin[i], row_end[i] - row_begin[i]);
     } else {
       slack_.head(m).noalias() = rows_.topLeftCorner(m, n) * u_.head(n);
     }
@@ -487,20 +525,35 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
     const double* norms = norms_.data();
     double* __restrict excess = excess_.data();
     const double tolerance = settings_.primal_tolerance;
-    for (int i = 0; i < m; ++i) {
-      const double above = slack[i] - upper[i];
-      const double below = lower[i] - slack[i];
-      const double violation = above > below ? above : below;
-      excess[i] = violation > tolerance + noise * norms[i] ? violation : 0.0;
-    }
     const int* position = position_.data();
     const std::int64_t* ignored = ignored_.data();
     double worst = 0.0;
     int j = -1;
-    for (int i = 0; i < m; ++i) {
-      if (excess[i] > worst && position[i] < 0 && ignored[i] != set_version_) {
-        worst = excess[i];
-        j = i;
+    if (live_count_ < m) {
+      // Only the rows with a bound, in one pass.
+      for (int l = 0; l < live_count_; ++l) {
+        const int i = live_[static_cast<std::size_t>(l)];
+        const double above = slack[i] - upper[i];
+        const double below = lower[i] - slack[i];
+        const double violation = above > below ? above : below;
+        if (violation > worst && violation > tolerance + noise * norms[i] && position[i] < 0 &&
+            ignored[i] != set_version_) {
+          worst = violation;
+          j = i;
+        }
+      }
+    } else {
+      for (int i = 0; i < m; ++i) {
+        const double above = slack[i] - upper[i];
+        const double below = lower[i] - slack[i];
+        const double violation = above > below ? above : below;
+        excess[i] = violation > tolerance + noise * norms[i] ? violation : 0.0;
+      }
+      for (int i = 0; i < m; ++i) {
+        if (excess[i] > worst && position[i] < 0 && ignored[i] != set_version_) {
+          worst = excess[i];
+          j = i;
+        }
       }
     }
     const int violated_sign = j >= 0 && slack[j] - upper[j] > lower[j] - slack[j] ? 1 : -1;

@@ -152,6 +152,19 @@ std::array<Eigen::Vector3d, 8> Corners(const Box& box) {
   return corners;
 }
 
+// The largest distance(p) over the points p of a capsule or box, for a convex distance (to a
+// point or a line): attained at a capsule's end (plus its radius) or a corner.
+template <class Distance>
+double Farthest(const CollisionShape& shape, const Distance& distance) {
+  if (shape.kind == CollisionShape::Kind::kCapsule) {
+    return std::max(distance(shape.capsule.a), distance(shape.capsule.b)) + shape.capsule.radius;
+  }
+  double reach = 0.0;
+  for (const Eigen::Vector3d& corner : Corners(shape.box))
+    reach = std::max(reach, distance(corner));
+  return reach;
+}
+
 // The 12 edges of a box as corner index pairs (corners differ in one bit).
 constexpr std::array<std::pair<int, int>, 12> kEdges = {{{0, 1},
                                                          {2, 3},
@@ -175,6 +188,158 @@ ShapeDistance EdgesAgainstBox(const Box& a, const Box& b) {
     if (d.distance < best.distance) best = d;
   }
   return best;
+}
+
+// GJK (Gilbert, Johnson and Keerthi 1988) on the Minkowski difference of two boxes, with the
+// nearest-point routines of Ericson, "Real-Time Collision Detection", 5.1.5 and 5.1.6, for the
+// origin. Used for separated boxes, where it needs a handful of support points against the 24
+// edge-box distances of the exact method.
+struct GjkVertex {
+  Eigen::Vector3d w;  // a - b
+  Eigen::Vector3d a;  // on the first box
+  Eigen::Vector3d b;  // on the second
+};
+
+Eigen::Vector3d Support(const Box& box, const Eigen::Vector3d& direction) {
+  const Eigen::Vector3d local = box.rotation.transpose() * direction;
+  const Eigen::Vector3d corner((local.x() >= 0.0 ? 1.0 : -1.0) * box.half_extents.x(),
+                               (local.y() >= 0.0 ? 1.0 : -1.0) * box.half_extents.y(),
+                               (local.z() >= 0.0 ? 1.0 : -1.0) * box.half_extents.z());
+  return box.centre + box.rotation * corner;
+}
+
+// Barycentric weights of the point of triangle abc nearest the origin (Ericson 5.1.5).
+std::array<double, 3> NearestInTriangle(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                        const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a;
+  const Eigen::Vector3d ac = c - a;
+  const double d1 = -ab.dot(a);
+  const double d2 = -ac.dot(a);
+  if (d1 <= 0.0 && d2 <= 0.0) return {1.0, 0.0, 0.0};
+  const double d3 = -ab.dot(b);
+  const double d4 = -ac.dot(b);
+  if (d3 >= 0.0 && d4 <= d3) return {0.0, 1.0, 0.0};
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+    const double t = d1 / (d1 - d3);
+    return {1.0 - t, t, 0.0};
+  }
+  const double d5 = -ab.dot(c);
+  const double d6 = -ac.dot(c);
+  if (d6 >= 0.0 && d5 <= d6) return {0.0, 0.0, 1.0};
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+    const double t = d2 / (d2 - d6);
+    return {1.0 - t, 0.0, t};
+  }
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0) {
+    const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return {0.0, 1.0 - t, t};
+  }
+  const double scale = 1.0 / (va + vb + vc);
+  return {va * scale, vb * scale, vc * scale};
+}
+
+// Reduces the simplex to the vertices of its face nearest the origin (their weights in
+// `weight`); false if the origin is not outside the tetrahedron (touching, overlapping or
+// degenerate: the caller decides otherwise).
+bool NearestFaceOfSimplex(std::array<GjkVertex, 4>& simplex, int& size,
+                          std::array<double, 4>& weight) {
+  std::array<int, 3> face{0, 1, 2};
+  std::array<double, 3> w{};
+  switch (size) {
+    case 1:
+      weight[0] = 1.0;
+      return true;
+    case 2: {
+      const Eigen::Vector3d ab = simplex[1].w - simplex[0].w;
+      const double along = -simplex[0].w.dot(ab);
+      const double length2 = ab.squaredNorm();
+      const double t = along <= 0.0 ? 0.0 : along >= length2 ? 1.0 : along / length2;
+      w = {1.0 - t, t, 0.0};
+      break;
+    }
+    case 3:
+      w = NearestInTriangle(simplex[0].w, simplex[1].w, simplex[2].w);
+      break;
+    default: {
+      // The faces whose plane separates the origin from the opposite vertex; the nearest of them.
+      constexpr std::array<std::array<int, 4>, 4> kFaces = {
+          {{0, 1, 2, 3}, {0, 1, 3, 2}, {0, 2, 3, 1}, {1, 2, 3, 0}}};
+      double best = kInf;
+      for (const auto& f : kFaces) {
+        const Eigen::Vector3d& a = simplex[static_cast<std::size_t>(f[0])].w;
+        const Eigen::Vector3d& b = simplex[static_cast<std::size_t>(f[1])].w;
+        const Eigen::Vector3d& c = simplex[static_cast<std::size_t>(f[2])].w;
+        const Eigen::Vector3d n = (b - a).cross(c - a);
+        if (!(-a.dot(n) * (simplex[static_cast<std::size_t>(f[3])].w - a).dot(n) < 0.0)) continue;
+        const std::array<double, 3> fw = NearestInTriangle(a, b, c);
+        const double d2 = (fw[0] * a + fw[1] * b + fw[2] * c).squaredNorm();
+        if (d2 < best) {
+          best = d2;
+          face = {f[0], f[1], f[2]};
+          w = fw;
+        }
+      }
+      if (best == kInf) return false;
+    }
+  }
+  const int count = std::min(size, 3);
+  std::array<GjkVertex, 4> kept;
+  int k = 0;
+  for (int i = 0; i < count; ++i) {
+    if (!(w[static_cast<std::size_t>(i)] > 0.0)) continue;
+    kept[static_cast<std::size_t>(k)] =
+        simplex[static_cast<std::size_t>(face[static_cast<std::size_t>(i)])];
+    weight[static_cast<std::size_t>(k)] = w[static_cast<std::size_t>(i)];
+    ++k;
+  }
+  if (k == 0) return false;  // rounding (NaN weights)
+  simplex = kept;
+  size = k;
+  return true;
+}
+
+// The distance of separated boxes by GJK: false where it does not converge to a relative gap
+// of kGjkGap between its upper bound |v| and its lower bound v.w / |v| (touching, overlapping,
+// rounding); otherwise the lower bound, with the nearest points of the final simplex.
+constexpr double kGjkGap = 1e-10;
+bool SeparatedBoxDistance(const Box& first, const Box& second, ShapeDistance& out) {
+  std::array<GjkVertex, 4> simplex;
+  std::array<double, 4> weight{};
+  int size = 0;
+  Eigen::Vector3d v = first.centre - second.centre;  // a point of the difference
+  if (v.squaredNorm() == 0.0) v = Eigen::Vector3d::UnitX();
+  double lower = 0.0;
+  for (int iteration = 0; iteration < 32; ++iteration) {
+    const Eigen::Vector3d a = Support(first, -v);
+    const Eigen::Vector3d b = Support(second, v);
+    const Eigen::Vector3d w = a - b;
+    const double vv = v.squaredNorm();
+    const double vw = v.dot(w);
+    lower = std::max(lower, vw / std::sqrt(vv));  // the plane normal to v separates by this
+    if (size > 0 && vv - vw <= kGjkGap * vv) {
+      Eigen::Vector3d pa = Eigen::Vector3d::Zero();
+      Eigen::Vector3d pb = Eigen::Vector3d::Zero();
+      for (int i = 0; i < size; ++i) {
+        pa += weight[static_cast<std::size_t>(i)] * simplex[static_cast<std::size_t>(i)].a;
+        pb += weight[static_cast<std::size_t>(i)] * simplex[static_cast<std::size_t>(i)].b;
+      }
+      out = {lower, pa, pb};
+      return lower > 0.0;
+    }
+    simplex[static_cast<std::size_t>(size++)] = {w, a, b};
+    if (!NearestFaceOfSimplex(simplex, size, weight)) return false;
+    Eigen::Vector3d next = Eigen::Vector3d::Zero();
+    for (int i = 0; i < size; ++i)
+      next += weight[static_cast<std::size_t>(i)] * simplex[static_cast<std::size_t>(i)].w;
+    // No progress (rounding), or touching: the exact method decides.
+    if (!(next.squaredNorm() < vv) && iteration > 0) return false;
+    if (!(next.squaredNorm() > 1e-24)) return false;
+    v = next;
+  }
+  return false;
 }
 
 [[noreturn]] void Fail(const std::filesystem::path& path, const std::string& what) {
@@ -312,6 +477,12 @@ ShapeDistance Distance(const Capsule& a, const Box& b) {
 }
 
 ShapeDistance Distance(const Box& a, const Box& b) {
+  ShapeDistance separated;
+  if (SeparatedBoxDistance(a, b, separated)) return separated;
+  return BoxDistanceByEdges(a, b);
+}
+
+ShapeDistance BoxDistanceByEdges(const Box& a, const Box& b) {
   const ShapeDistance ab = EdgesAgainstBox(a, b);
   const ShapeDistance ba = EdgesAgainstBox(b, a);
   return ab.distance <= ba.distance ? ab : Swapped(ba);
@@ -439,7 +610,16 @@ CollisionModel::CollisionModel(const std::filesystem::path& urdf_path,
         // Each robot pair once (k > i), and only links far enough apart in the chain.
         if (k < i || apart <= skip) continue;
       }
-      pairs_.push_back({i, k});
+      // The shape that moves relative to the other, and from which chain joint on: for a self
+      // pair the farther one, by the joints after the nearer one's link; for an environment pair
+      // the robot shape, by every joint.
+      const bool self = shapes_[k].on_robot;
+      Pair pair{i, k, i, 0};
+      if (self) {
+        pair.moved = shapes_[k].link > shapes_[i].link ? k : i;
+        pair.first_joint = std::min(shapes_[i].link, shapes_[k].link);
+      }
+      pairs_.push_back(pair);
     }
   }
 }
@@ -467,21 +647,8 @@ double CollisionModel::Reach(std::size_t i, const PlacedShape& shape, std::span<
                              std::span<const double> upper) const {
   // The largest distance(T p) over the shape's points, for a rigid transform T and a convex
   // distance (to a point or a line): attained at a capsule's end (plus its radius) or a corner.
-  const CollisionShape& local = shape.local;
   const auto farthest = [&](const Eigen::Isometry3d& t, const auto& distance) {
-    if (local.kind == CollisionShape::Kind::kCapsule) {
-      return std::max(distance(t * local.capsule.a), distance(t * local.capsule.b)) +
-             local.capsule.radius;
-    }
-    double reach = 0.0;
-    for (int corner = 0; corner < 8; ++corner) {
-      const Eigen::Vector3d sign((corner & 1) ? 1.0 : -1.0, (corner & 2) ? 1.0 : -1.0,
-                                 (corner & 4) ? 1.0 : -1.0);
-      reach = std::max(
-          reach, distance(t * (local.box.centre +
-                               local.box.rotation * sign.cwiseProduct(local.box.half_extents))));
-    }
-    return reach;
+    return Farthest(shape.local, [&](const Eigen::Vector3d& p) { return distance(t * p); });
   };
   // Joint i's child frame, whose axis passes through its origin, to the next movable joint's
   // child frame (or the shape's link): fixed joints only, so exactly known.
@@ -521,15 +688,8 @@ std::vector<double> CollisionModel::PairLeverArms(std::span<const double> lower,
   }
   std::vector<double> arms(pairs_.size() * joint_count_, 0.0);
   for (std::size_t p = 0; p < pairs_.size(); ++p) {
-    const PlacedShape& a = shapes_[pairs_[p].a];
-    const PlacedShape& b = shapes_[pairs_[p].b];
-    // The shape that moves relative to the other, and from which chain joint on: for a self pair
-    // the farther one, by the joints after the nearer one's link; for an environment pair the
-    // robot shape, by every joint.
-    const bool self = b.on_robot;
-    const PlacedShape& moved = self && b.link > a.link ? b : a;
-    const std::size_t first = self ? std::min(a.link, b.link) : 0;
-    for (std::size_t i = first; i < moved.link; ++i) {
+    const PlacedShape& moved = shapes_[pairs_[p].moved];
+    for (std::size_t i = pairs_[p].first_joint; i < moved.link; ++i) {
       const Joint& j = joints_[i];
       if (j.type == Joint::Type::kFixed) continue;
       arms[p * joint_count_ + j.q_index] =
@@ -537,6 +697,32 @@ std::vector<double> CollisionModel::PairLeverArms(std::span<const double> lower,
     }
   }
   return arms;
+}
+
+void CollisionModel::PairLeverArmsAtLastQuery(std::size_t pair, std::span<double> out) const {
+  if (pair >= pairs_.size() || out.size() != joint_count_) {
+    throw std::invalid_argument(
+        "CollisionModel::PairLeverArmsAtLastQuery: a pair index and one value per joint expected");
+  }
+  std::fill(out.begin(), out.end(), 0.0);
+  const PlacedShape& moved = shapes_[pairs_[pair].moved];
+  for (std::size_t i = pairs_[pair].first_joint; i < moved.link; ++i) {
+    const Joint& j = joints_[i];
+    if (j.type == Joint::Type::kFixed) continue;
+    if (j.type == Joint::Type::kPrismatic) {
+      out[j.q_index] = 1.0;
+      continue;
+    }
+    // The joint's axis in the world: through the origin of its child frame (link i + 1), along
+    // its axis there; the shape as the last query posed it.
+    const Eigen::Isometry3d& frame = link_poses_[i + 1];
+    const Eigen::Vector3d axis = frame.linear() * j.axis;
+    const Eigen::Vector3d origin = frame.translation();
+    out[j.q_index] = Farthest(moved.world, [&](const Eigen::Vector3d& p) {
+      const Eigen::Vector3d r = p - origin;
+      return (r - r.dot(axis) * axis).norm();
+    });
+  }
 }
 
 void CollisionModel::PairDistances(const JointVector& q, std::span<double> out) const {

@@ -79,9 +79,11 @@ double BoxSampleSpacing(const Box& box, int intervals) {
   return box.half_extents.norm() * 2.0 / intervals / 2.0 * std::sqrt(2.0);
 }
 
-bool Inside(const Box& box, const Eigen::Vector3d& p) {
+// Strictly inside the box, or within `tolerance` of it for tolerance > 0.
+bool Inside(const Box& box, const Eigen::Vector3d& p, double tolerance = 0.0) {
   const Eigen::Vector3d local = box.rotation.transpose() * (p - box.centre);
-  return (local.cwiseAbs() - box.half_extents).maxCoeff() < 0.0;
+  const double excess = (local.cwiseAbs() - box.half_extents).maxCoeff();
+  return tolerance > 0.0 ? excess <= tolerance : excess < 0.0;
 }
 
 // Point sets as flat coordinates and nearest distances in plain arithmetic, so that the Debug and
@@ -199,6 +201,61 @@ TEST(CollisionPrimitives, BoxBoxMatchesBruteForceSamplingWhenSeparated) {
     EXPECT_NEAR((d.point_a - d.point_b).norm(), d.distance, 1e-12);
   }
   EXPECT_GE(separated, 4);
+}
+
+// GJK (Distance) against the exact edge method on separated pairs: random poses, the same
+// rotation (parallel faces and edges, GJK's degenerate simplices), axis-aligned boxes stacked
+// face to face, and boxes a micrometre apart; overlapping pairs go to the edge method itself.
+TEST(CollisionPrimitives, BoxBoxByGjkMatchesTheEdgeMethod) {
+  std::mt19937 rng(20261213);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int separated = 0;
+  int overlapping = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    Box a = RandomBox(rng);
+    Box b = RandomBox(rng);
+    switch (trial % 4) {
+      case 1:  // parallel
+        b.rotation = a.rotation;
+        break;
+      case 2:  // axis-aligned, b shifted along one axis until its face is `gap` from a's
+      {
+        a.rotation = b.rotation = Eigen::Matrix3d::Identity();
+        const int axis = trial % 3;
+        const double gap = 1e-6 + 0.1 * u(rng);
+        b.centre = a.centre;
+        b.centre[axis] += a.half_extents[axis] + b.half_extents[axis] + gap;
+        b.centre[(axis + 1) % 3] += 0.2 * (u(rng) - 0.5);
+        break;
+      }
+      case 3:  // a random direction, b moved until it is about a micrometre away
+      {
+        const Eigen::Vector3d direction = RandomPoint(rng, 1.0).normalized();
+        b.centre = a.centre + 2.0 * direction;
+        const double d = BoxDistanceByEdges(a, b).distance;
+        b.centre -= (d - 1e-6) * direction;  // distance(t) is 1-Lipschitz in the shift
+        break;
+      }
+      default:
+        b.centre += Eigen::Vector3d(0.6, 0.2, -0.1);
+    }
+    const ShapeDistance exact = BoxDistanceByEdges(a, b);
+    const ShapeDistance d = Distance(a, b);
+    if (exact.distance <= 0.0) {
+      ++overlapping;
+      EXPECT_EQ(d.distance, exact.distance) << trial;
+      continue;
+    }
+    ++separated;
+    ASSERT_LE(d.distance, exact.distance + 1e-15) << trial;
+    ASSERT_GE(d.distance, exact.distance * (1.0 - 1e-10) - 1e-15) << trial;
+    // The nearest points lie in their boxes, as far apart as the distance.
+    EXPECT_TRUE(Inside(a, d.point_a, 1e-12)) << trial;
+    EXPECT_TRUE(Inside(b, d.point_b, 1e-12)) << trial;
+    EXPECT_NEAR((d.point_a - d.point_b).norm(), exact.distance, 1e-10 * exact.distance + 1e-15);
+  }
+  EXPECT_GT(separated, 15000);
+  EXPECT_GT(overlapping, 100);
 }
 
 TEST(CollisionPrimitives, BoxInsideBoxIsNegative) {
@@ -393,6 +450,64 @@ TEST_F(CollisionModelTest, PairLeverArmsBoundHowFastEachDistanceChanges) {
     if (arms[p * 8 + 0] == 0.0 && arms[p * 8 + 2] == 0.0 && arms[p * 8 + 7] > 0.0) ++wrist_only;
   }
   EXPECT_GT(wrist_only, 0);
+}
+
+// The lever arms at a configuration bound the change of every distance over moves of all joints
+// at once, small and large (up to 1 rad or m per joint); they never exceed the range-wide arms,
+// and are well below them on average (what the path check gains).
+TEST_F(CollisionModelTest, PairLeverArmsAtLastQueryBoundMovesOfEveryJoint) {
+  const RobotKinematics kinematics(kUrdf);
+  std::vector<double> lower, upper;
+  for (const ModelJointLimit& limit : kinematics.model_limits()) {
+    lower.push_back(limit.lower);
+    upper.push_back(limit.upper);
+  }
+  const std::size_t pairs = model_.pair_count();
+  const std::vector<double> arms = model_.PairLeverArms(lower, upper);
+  std::vector<double> before(pairs), after(pairs), local(8);
+  std::mt19937 rng(9);
+  int checked = 0;
+  double local_sum = 0.0;
+  double global_sum = 0.0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    JointVector q(8);
+    JointVector moved(8);
+    const double reach = trial % 3 == 0 ? 0.02 : trial % 3 == 1 ? 0.2 : 1.0;
+    for (std::size_t i = 0; i < 8; ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      q[ii] = std::uniform_real_distribution<double>(lower[i], upper[i])(rng);
+      moved[ii] = std::clamp(q[ii] + std::uniform_real_distribution<double>(-reach, reach)(rng),
+                             lower[i], upper[i]);
+    }
+    model_.PairDistances(q, before);
+    std::vector<std::vector<double>> at(pairs);
+    for (std::size_t p = 0; p < pairs; ++p) {
+      model_.PairLeverArmsAtLastQuery(p, local);
+      at[p] = local;
+    }
+    model_.PairDistances(moved, after);
+    for (std::size_t p = 0; p < pairs; ++p) {
+      double bound = 0.0;
+      for (std::size_t j = 0; j < 8; ++j) {
+        const double r = arms[p * 8 + j];
+        const double a = at[p][j];
+        ASSERT_LE(a, r + 1e-12) << "pair " << p << " joint " << j;
+        if (r == 0.0) {
+          ASSERT_EQ(a, 0.0);
+        }
+        local_sum += a;
+        global_sum += r;
+        bound +=
+            a * std::abs(moved[static_cast<Eigen::Index>(j)] - q[static_cast<Eigen::Index>(j)]);
+      }
+      if (before[p] <= 0.0 || after[p] <= 0.0) continue;
+      ASSERT_LE(std::abs(after[p] - before[p]), bound + 1e-12)
+          << "trial " << trial << " pair " << p;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 50000);
+  EXPECT_LT(local_sum, 0.8 * global_sum);
 }
 
 TEST_F(CollisionModelTest, WrongJointCountIsInvalidArgument) {

@@ -1,10 +1,10 @@
 // The collision check of planned joint paths (issue 6, deliverable 6): is the robot, moving along
 // a path of joint positions, always at least `margin` away from itself, the table, the net and the
 // floor, in continuous time? By conservative advancement: the pair distances measured at one knot
-// certify every later stretch of the path along which no pair can have come within the margin,
-// a joint displacement dq changing pair p's distance by at most sum_j r_pj |dq_j|
-// (robot::CollisionModel::PairLeverArms); the next query is at the last certified knot.
-// docs/control.md, "Collision check".
+// certify the stretches of the path after it along which no pair can have come within the
+// margin, a joint displacement dq changing pair p's distance by at most sum_j r_pj |dq_j|
+// (robot::CollisionModel::PairLeverArms, refined by PairLeverArmsAtLastQuery); the next query is
+// where the certified part ends. docs/control.md, "Collision check".
 #pragma once
 
 #include <cstdint>
@@ -51,16 +51,34 @@ class PathCollisionChecker {
   std::span<const double> lever_arms() const { return arms_; }
 
  private:
+  // Measures the pair distances at joint vector q: every pair if `all_pairs`, else those whose
+  // lower bound is not comfortably clear; returns the nearest (a distance or lower bound).
+  double Query(const double* q, bool all_pairs) const;
+  // Whether the stretch from knot q (joint values) straying by at most `excursion` per joint is
+  // certified by the last query; leaves the stretch's bound in step_.
+  bool Certifies(const double* q, const double* excursion) const;
+  // The same for pair p alone, given sum_j r_pj step_j (`moved`).
+  bool PairCertifies(std::size_t p, double moved) const;
+
   const robot::CollisionModel* model_;
   std::size_t joints_;
   std::size_t pairs_;
-  std::vector<double> arms_;
+  std::vector<double> arms_;    // r_pj over the joint ranges, pair-major (pairs x joints)
+  Eigen::MatrixXd arm_matrix_;  // the same as a matrix
   double margin_;
-  mutable Eigen::VectorXd q_;
-  mutable std::vector<double> distances_;       // of every pair at the last query
-  mutable std::vector<double> strayed_;         // per joint: the largest |q - q_at_query| so far
-  mutable std::vector<double> weights_;         // per joint: max over pairs of r_pj / slack_p
+  mutable Eigen::VectorXd q_;                   // the last query's joint vector
+  mutable std::vector<double> distances_;       // of every pair there (or lower bounds)
   mutable std::vector<std::uint8_t> evaluate_;  // the pairs the next query evaluates
+  mutable Eigen::VectorXd slack_;               // per pair: distance - margin
+  mutable std::vector<std::size_t> tight_;      // the pairs not comfortably clear (capacity: all)
+  mutable Eigen::VectorXd loose_inverse_;       // per pair: 1 / slack, 0 for the tight ones
+  mutable Eigen::VectorXd tight_inverse_;       // per pair: 1 / slack for the tight ones, else 0
+  mutable Eigen::RowVectorXd weights_;          // per joint: max over pairs of r_pj / slack_p
+  mutable Eigen::RowVectorXd loose_weights_;    // the same over the comfortable pairs
+  mutable Eigen::VectorXd step_;                // per joint: a displacement bound (scratch)
+  mutable Eigen::VectorXd moved_;               // per pair: sum_j r_pj step_j (scratch)
+  mutable std::vector<double> local_arms_;      // the lever arms at q_, pair-major ...
+  mutable std::vector<std::uint8_t> local_known_;  // ... for the pairs that have needed them
 };
 
 }  // namespace ace::control

@@ -133,15 +133,20 @@ class QpSolver {
   int ms_ = 0;
   bool ready_ = false;
 
-  RowMatrix r_inv_;         // R^-1, upper triangular (H = R'R)
-  Eigen::MatrixXd chol_;    // R during Setup
-  RowMatrix rows_;          // M: the least-distance constraint rows, m x n
-  RowMatrix gram_;          // M M' (settings_.gram), else empty
-  Eigen::VectorXd norms2_;  // |m_i|^2
-  Eigen::VectorXd norms_;   // |m_i|
-  Eigen::VectorXd v_;       // R^-T f
-  Eigen::VectorXd lower_;   // bl + M v
-  Eigen::VectorXd upper_;   // bu + M v
+  RowMatrix r_inv_;       // R^-1, upper triangular (H = R'R)
+  Eigen::MatrixXd chol_;  // R during Setup
+  RowMatrix rows_;        // M: the least-distance constraint rows, m x n
+  RowMatrix gram_;        // M M' (settings_.gram), else empty
+  // Each row's nonzero columns lie in [row_begin_, row_end_) (the jerk QPs' rows are prefixes,
+  // their simple bounds single columns); dot products with a row use only that range.
+  std::vector<int> row_begin_;
+  std::vector<int> row_end_;
+  bool sparse_rows_ = false;  // the ranges cover under 3/4 of M
+  Eigen::VectorXd norms2_;    // |m_i|^2
+  Eigen::VectorXd norms_;     // |m_i|
+  Eigen::VectorXd v_;         // R^-T f
+  Eigen::VectorXd lower_;     // bl + M v
+  Eigen::VectorXd upper_;     // bu + M v
 
   // Working set, its factor M_W M_W' = L D L' (L unit lower), multipliers lambda >= 0 of the
   // inequalities (lambda = -side mu) and the equality-constrained solution mu.

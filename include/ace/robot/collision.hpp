@@ -71,10 +71,16 @@ ShapeDistance Distance(const Capsule& a, const Capsule& b);
 // the box the value is -(depth of the segment's deepest point below the box surface) - radius,
 // also exact for that measure; it is a lower bound of the capsule's penetration depth.
 ShapeDistance Distance(const Capsule& a, const Box& b);
+// Separated boxes by GJK on their Minkowski difference: the value is a lower bound of the
+// distance, within a relative 1e-10 of it (the nearest points' distance is the matching upper
+// bound). Touching or overlapping boxes, and any case GJK does not settle, by
+// BoxDistanceByEdges.
+ShapeDistance Distance(const Box& a, const Box& b);
 // Exact when separated (the closest pair of two boxes always lies on an edge of one of them, so
 // the minimum over the 24 edge-box distances is the box distance). When overlapping the value is
 // <= 0: the negated depth of the deepest edge point, a lower bound of the penetration depth.
-ShapeDistance Distance(const Box& a, const Box& b);
+// Distance's fallback and, in the tests, its reference (about 14 times slower).
+ShapeDistance BoxDistanceByEdges(const Box& a, const Box& b);
 // Exact, penetration included.
 ShapeDistance Distance(const Capsule& a, const HalfSpace& b);
 ShapeDistance Distance(const Box& a, const HalfSpace& b);
@@ -139,6 +145,15 @@ class CollisionModel {
   // between at their largest extension).
   std::vector<double> PairLeverArms(std::span<const double> lower,
                                     std::span<const double> upper) const;
+  // The same rates for pair `pair` at the configuration q of the last query alone, into `out`
+  // (joint_count() values): for a revolute joint that moves the pair, a_j, the largest distance
+  // from its axis to a point of the moved shape there (exact, at most its PairLeverArms value);
+  // 1 for a prismatic one; 0 for the others. They bound every configuration near q, not only
+  // q: |d_p(q + dq) - d_p(q)| <= sum_j a_j |dq_j|, since q + dq is reached by moving the joints
+  // one at a time from the base on, and each move carries the later axes rigidly with the shape,
+  // so that when joint j moves every point is still at its distance from axis j at q (the arc
+  // it travels is at most a_j |dq_j|). Does not allocate.
+  void PairLeverArmsAtLastQuery(std::size_t pair, std::span<double> out) const;
   // Every checked pair's distance (signed, as MinimumDistance), in pair order, into `out`
   // (pair_count() values).
   void PairDistances(const JointVector& q, std::span<double> out) const;
@@ -170,6 +185,8 @@ class CollisionModel {
   struct Pair {
     std::size_t a = 0;  // index into shapes_, always a robot shape
     std::size_t b = 0;
+    std::size_t moved = 0;        // the shape (a or b) that moves relative to the other ...
+    std::size_t first_joint = 0;  // ... by the chain joints from this one to its link
   };
 
   void PoseShapes(const JointVector& q) const;
