@@ -82,13 +82,14 @@ double PathCollisionChecker::Query(const double* q, bool all_pairs) const {
     // r_pj / (d_p - margin) over all pairs, and the same over the comfortably clear pairs only
     // (the others are then tested one by one).
     slack_ = distances.array() - margin_;
+    tight_inverse_ = slack_.cwiseInverse();
     tight_.clear();
     for (std::size_t p = 0; p < pairs_; ++p) {
       const auto i = static_cast<Eigen::Index>(p);
       const bool tight = distances_[p] < margin_ + kComfortable;
       if (tight) tight_.push_back(p);  // within the capacity reserved for every pair
-      loose_inverse_(i) = tight ? 0.0 : 1.0 / slack_(i);
-      tight_inverse_(i) = tight ? 1.0 / slack_(i) : 0.0;
+      loose_inverse_(i) = tight ? 0.0 : tight_inverse_(i);
+      if (!tight) tight_inverse_(i) = 0.0;
     }
     loose_weights_ = (arm_matrix_.array().colwise() * loose_inverse_.array()).colwise().maxCoeff();
     weights_ = loose_weights_.cwiseMax(

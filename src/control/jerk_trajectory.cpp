@@ -29,10 +29,72 @@ QpSettings PlannerSettings() {
   return s;
 }
 
+// A guess of the jerk bounds active at the optimum, to start a cold solve: those of the problem
+// with only the terminal position and velocity rows (A x = b) and the bounds |x_i| <= c,
+// min 1/2 |x|^2. Its solution is x(lambda) = clip(A' lambda, -c, c) for the lambda in R^2 with
+// A x(lambda) = b: the gradient of the convex dual psi(lambda) = sum_i C(a_i' lambda) - b' lambda
+// (C' = clip), found by Newton steps with the free rows' A_F A_F' and a backtracking line search.
+// Only a guess: the solver starts from it and corrects it, so an unconverged search costs
+// iterations, never the result. Returns the number of bounds written to `out`.
+int GuessActiveBounds(const Eigen::Matrix<double, 2, Eigen::Dynamic>& a,
+                      const Eigen::Matrix2d& gram_inverse, const Eigen::Vector2d& b, double c,
+                      std::span<QpActiveConstraint> out) {
+  const auto T = static_cast<int>(a.cols());
+  // Most targets: the least-norm x = A' (A A')^-1 b is within the bounds, and so the optimum.
+  {
+    const Eigen::Vector2d lambda = gram_inverse * b;
+    bool within = true;
+    for (int i = 0; i < T && within; ++i)
+      within = std::abs(a.col(i).dot(lambda)) < c;
+    if (within) return 0;
+  }
+  const auto psi = [&](const Eigen::Vector2d& lambda) {
+    double value = -b.dot(lambda);
+    for (int i = 0; i < T; ++i) {
+      const double t = a.col(i).dot(lambda);
+      value += std::abs(t) <= c ? 0.5 * t * t : c * std::abs(t) - 0.5 * c * c;
+    }
+    return value;
+  };
+  Eigen::Vector2d lambda = Eigen::Vector2d::Zero();
+  const double scale = b.norm() + 1e-300;
+  for (int iteration = 0; iteration < 16; ++iteration) {
+    Eigen::Vector2d gradient = -b;
+    Eigen::Matrix2d jacobian = Eigen::Matrix2d::Zero();
+    for (int i = 0; i < T; ++i) {
+      const double t = a.col(i).dot(lambda);
+      const double x = std::clamp(t, -c, c);
+      gradient += x * a.col(i);
+      if (std::abs(t) < c) jacobian += a.col(i) * a.col(i).transpose();
+    }
+    if (gradient.norm() <= 1e-12 * scale) break;
+    // Two free rows at least keep the Jacobian regular; fewer: a tiny ridge.
+    jacobian.diagonal().array() += 1e-12 * (jacobian.trace() + 1.0);
+    const double det = jacobian(0, 0) * jacobian(1, 1) - jacobian(0, 1) * jacobian(1, 0);
+    const Eigen::Vector2d step(
+        -(jacobian(1, 1) * gradient(0) - jacobian(0, 1) * gradient(1)) / det,
+        -(jacobian(0, 0) * gradient(1) - jacobian(1, 0) * gradient(0)) / det);
+    const double slope = gradient.dot(step);
+    if (!(slope < 0.0)) break;
+    const double now = psi(lambda);
+    double s = 1.0;
+    while (s > 1e-6 && psi(lambda + s * step) > now + 1e-4 * s * slope)
+      s *= 0.5;
+    lambda += s * step;
+  }
+  int count = 0;
+  for (int i = 0; i < T && count < static_cast<int>(out.size()); ++i) {
+    const double t = a.col(i).dot(lambda);
+    if (t >= c) out[static_cast<std::size_t>(count++)] = {i, QpSide::kUpper};
+    if (t <= -c) out[static_cast<std::size_t>(count++)] = {i, QpSide::kLower};
+  }
+  return count;
+}
+
 }  // namespace
 
 JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period,
-                                             bool drop_unreachable_rows)
+                                             bool drop_unreachable_rows, bool guess_cold_start)
     : segments_(segments),
       period_(period),
       solver_(segments, segments + 3 + 3 * (segments - 1), PlannerSettings()) {
@@ -60,6 +122,12 @@ JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period,
     }
   }
   drop_unreachable_rows_ = drop_unreachable_rows;
+  guess_cold_start_ = guess_cold_start;
+  terminal_rows_ = rows.topRows(2);
+  const Eigen::Matrix2d gram = terminal_rows_ * terminal_rows_.transpose();
+  terminal_gram_inverse_ << gram(1, 1), -gram(0, 1), -gram(1, 0), gram(0, 0);
+  terminal_gram_inverse_ /= gram(0, 0) * gram(1, 1) - gram(0, 1) * gram(1, 0);
+  guess_.resize(static_cast<std::size_t>(T));
   row_reach_ = rows.cwiseAbs().rowwise().sum();
   f_ = Eigen::VectorXd::Zero(T);
   jerks_ = Eigen::VectorXd::Zero(T);
@@ -124,7 +192,17 @@ QpExit JerkTrajectoryPlanner::Plan(const JointSample& start, double q_target, do
       bu_(T + r) = kInf;
     }
   }
-  const QpExit exit = solver_.Solve(f_, bl_, bu_, warm_start);
+  if (!warm_start && guess_cold_start_) {
+    // A cold plan starts from the jerk bounds active without the limit rows (often nearly all of
+    // them for a target on the edge of the reachable set, which the solver would otherwise add
+    // one iteration at a time).
+    const int guessed =
+        GuessActiveBounds(terminal_rows_, terminal_gram_inverse_,
+                          Eigen::Vector2d(bl_(T), bl_(T + 1)), limits.jerk * h3, guess_);
+    solver_.SetWorkingSet(
+        std::span<const QpActiveConstraint>(guess_).first(static_cast<std::size_t>(guessed)));
+  }
+  const QpExit exit = solver_.Solve(f_, bl_, bu_, warm_start || guess_cold_start_);
   if (exit != QpExit::kOptimal) return exit;
   // The samples by the exact constant-jerk recursion.
   JointSample s = start;

@@ -360,8 +360,9 @@ QpExit QpSolver::Solve(const Eigen::Ref<const Eigen::VectorXd>& f,
   // v = R^-T f and the bounds of the least-distance problem.
   v_.head(n_).setZero();
   for (int k = 0; k < n_; ++k) {
-    const double* inv_k = r_inv_.data() + static_cast<std::ptrdiff_t>(k) * r_inv_.cols();
     const double fk = f(k);
+    if (fk == 0.0) continue;  // (f = 0 for the jerk QPs)
+    const double* inv_k = r_inv_.data() + static_cast<std::ptrdiff_t>(k) * r_inv_.cols();
     for (int i = k; i < n_; ++i)
       v_(i) += inv_k[i] * fk;
   }

@@ -1,6 +1,7 @@
 // Jerk-minimising joint trajectories: the unconstrained plan is the closed-form minimum-jerk
-// solution, every limit holds at every sample on random reachable targets, consecutive plans
-// join, unreachable targets are refused, and planning does not allocate.
+// solution, every limit holds at every sample on random reachable targets (warm, cold from the
+// guessed bounds and cold from the equalities alike), consecutive plans join, unreachable
+// targets are refused, and planning does not allocate.
 #include "ace/control/jerk_trajectory.hpp"
 
 #include <cmath>
@@ -77,6 +78,11 @@ TEST(JerkTrajectory, EveryLimitHoldsAtEverySampleOnReachableTargets) {
   JerkTrajectoryPlanner planner(kSegments, kPeriod);
   // Every row in every QP: the same plans (the rows left out could not have bound).
   JerkTrajectoryPlanner all_rows(kSegments, kPeriod, false);
+  // Cold plans from the guessed bounds and from the equalities alone: the same plans, the guess
+  // in far fewer iterations on these targets near the edge of what is reachable.
+  JerkTrajectoryPlanner guessed(kSegments, kPeriod);
+  JerkTrajectoryPlanner plain(kSegments, kPeriod, true, false);
+  int guessed_iterations = 0, plain_iterations = 0;
   std::vector<JointSample> all_out(kSegments);
   const robot::JointLimit limits{"joint", -1.0, 1.0, 4.0, 40.0, 2000.0};
   core::Rng rng(7);
@@ -102,6 +108,12 @@ TEST(JerkTrajectory, EveryLimitHoldsAtEverySampleOnReachableTargets) {
     ASSERT_EQ(planner.Plan(start, s.q, s.qd, limits, out), QpExit::kOptimal) << trial;
     ASSERT_EQ(all_rows.Plan(start, s.q, s.qd, limits, all_out), QpExit::kOptimal) << trial;
     EXPECT_LT((planner.jerks() - all_rows.jerks()).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
+    ASSERT_EQ(guessed.Plan(start, s.q, s.qd, limits, all_out, false), QpExit::kOptimal) << trial;
+    EXPECT_LT((planner.jerks() - guessed.jerks()).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
+    ASSERT_EQ(plain.Plan(start, s.q, s.qd, limits, all_out, false), QpExit::kOptimal) << trial;
+    EXPECT_LT((planner.jerks() - plain.jerks()).lpNorm<Eigen::Infinity>(), 1e-6) << trial;
+    guessed_iterations += guessed.solver().iterations();
+    plain_iterations += plain.solver().iterations();
     double cost = 0.0, reference = 0.0;
     for (int i = 0; i < kSegments; ++i) {
       const JointSample& p = out[static_cast<std::size_t>(i)];
@@ -120,6 +132,9 @@ TEST(JerkTrajectory, EveryLimitHoldsAtEverySampleOnReachableTargets) {
   }
   EXPECT_GT(accepted, 300);
   EXPECT_GT(active, accepted / 4);  // limits were really in play
+  EXPECT_LT(guessed_iterations, plain_iterations / 2);
+  std::printf("cold plans: %d iterations from the guessed bounds, %d from the equalities\n",
+              guessed_iterations, plain_iterations);
 }
 
 // A reachable target that puts the jerk bounds in play: where a bang-bang jerk sequence
@@ -146,7 +161,8 @@ JointSample BangBangTarget(const JointSample& start, double jerk, unsigned patte
 // docs/performance.md, BM_ControlStepJumpingWarm.)
 TEST(JerkTrajectory, ConsecutivePlansJoinAndWarmStartsAreShort) {
   JerkTrajectoryPlanner warm(kSegments, kPeriod);
-  JerkTrajectoryPlanner cold(kSegments, kPeriod);
+  // Cold plans from the equalities alone (with the guessed bounds they are as short as warm).
+  JerkTrajectoryPlanner cold(kSegments, kPeriod, true, false);
   const robot::JointLimit limits{"joint", -2.0, 2.0, 4.0, 40.0, 150.0};
   std::vector<JointSample> out(kSegments), cold_out(kSegments);
   JointSample start{0.0, 0.0, 0.0};

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <span>
+#include <vector>
 
 #include "ace/control/joint_constraints.hpp"
 #include "ace/control/qp_solver.hpp"
@@ -35,8 +36,11 @@ class JerkTrajectoryPlanner {
   // `segments` (T) periods of `period` (h) seconds: the horizon is T h. With
   // drop_unreachable_rows (the default) each plan leaves out the limit rows that no jerks within
   // their bounds can reach, which changes nothing but the time (docs/control.md); without, every
-  // row is in every QP (for comparison).
-  JerkTrajectoryPlanner(int segments, double period, bool drop_unreachable_rows = true);
+  // row is in every QP (for comparison). With guess_cold_start (the default) a plan without warm
+  // start begins from the jerk bounds active when only the terminal position and velocity are
+  // imposed (docs/control.md); without, from the equalities alone (for comparison).
+  JerkTrajectoryPlanner(int segments, double period, bool drop_unreachable_rows = true,
+                        bool guess_cold_start = true);
 
   // The T samples at h, 2h, ..., Th (out.size() must be T) from `start` at time 0, ending at
   // (q_target, qd_target) with the least integrated squared jerk within `limits`. Returns the
@@ -64,7 +68,11 @@ class JerkTrajectoryPlanner {
   // The simple bounds of the scaled jerks x = h^3 j, then the rows (jerk_trajectory.cpp).
   Eigen::VectorXd f_, bl_, bu_;
   bool drop_unreachable_rows_ = true;
+  bool guess_cold_start_ = true;
   Eigen::VectorXd row_reach_;  // per general row, sum_i |row_i|: its largest |value| per |x|_inf
+  Eigen::Matrix<double, 2, Eigen::Dynamic> terminal_rows_;  // the terminal position, velocity rows
+  Eigen::Matrix2d terminal_gram_inverse_;                   // (their product with themselves)^-1
+  std::vector<QpActiveConstraint> guess_;                   // a cold plan's starting bounds
   Eigen::VectorXd jerks_;
 };
 
