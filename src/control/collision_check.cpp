@@ -2,7 +2,9 @@
 #include "ace/control/collision_check.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <span>
 #include <stdexcept>
 
@@ -12,6 +14,13 @@ namespace {
 // A pair whose distance is bounded below by this much beyond the margin is not evaluated again
 // at the next query (its bound is used instead) [m].
 constexpr double kComfortable = 0.2;
+
+// Pair tables: the cells are sized so that their lower bounds lose at most kTableSlack to the
+// lever arms (doubled until the table has at most kTableCells cells); first with the coarse
+// kTableSlack * 16, which suffices for a pair that never comes near the margin.
+constexpr double kTableSlack = 0.002;  // [m]
+constexpr double kTableCoarsening = 16.0;
+constexpr std::size_t kTableCells = 100000;
 
 }  // namespace
 
@@ -49,11 +58,135 @@ PathCollisionChecker::PathCollisionChecker(const robot::CollisionModel& model,
   const auto nj = static_cast<Eigen::Index>(joints_);
   slack_ = Eigen::VectorXd::Zero(np);
   moved_ = Eigen::VectorXd::Zero(np);
-  loose_inverse_ = Eigen::VectorXd::Zero(np);
-  tight_inverse_ = Eigen::VectorXd::Zero(np);
+  inverse_slack_ = Eigen::VectorXd::Zero(np);
   step_ = Eigen::VectorXd::Zero(nj);
   weights_ = Eigen::RowVectorXd::Zero(nj);
   loose_weights_ = Eigen::RowVectorXd::Zero(nj);
+  tabled_.assign(pairs_, 0);
+  for (std::size_t p = 0; p < pairs_; ++p)
+    BuildTable(p, lower, upper);
+}
+
+void PathCollisionChecker::BuildTable(std::size_t p, std::span<const double> lower,
+                                      std::span<const double> upper) {
+  const double* arm = arms_.data() + p * joints_;
+  PairTable table;
+  table.pair = p;
+  int moving = 0;
+  for (std::size_t j = 0; j < joints_; ++j) {
+    if (arm[j] == 0.0) continue;
+    if (moving == 2) return;  // three or more joints: left to the queries
+    table.joint[static_cast<std::size_t>(moving++)] = j;
+  }
+  if (moving == 0) return;  // (a pair no joint moves)
+  if (moving == 1) {
+    // A second axis of one cell over a dummy joint: the first joint again, unconstrained.
+    table.joint[1] = table.joint[0];
+  }
+  for (const double slack : {kTableSlack * kTableCoarsening, kTableSlack}) {
+    if (FillTable(table, moving, slack, lower, upper)) break;
+  }
+  tabled_[p] = 1;
+  tables_.push_back(std::move(table));
+}
+
+bool PathCollisionChecker::FillTable(PairTable& table, int moving, double slack,
+                                     std::span<const double> lower, std::span<const double> upper) {
+  const std::size_t p = table.pair;
+  const double* arm = arms_.data() + p * joints_;
+  // Cells of width w_d = slack / r_d along each joint (a lower bound's loss r_d w_d / 2 each).
+  for (;;) {
+    std::size_t total = 1;
+    for (std::size_t d = 0; d < 2; ++d) {
+      const std::size_t j = table.joint[d];
+      const double range = upper[j] - lower[j];
+      table.origin[d] = lower[j];
+      table.cells[d] = d == 1 && moving == 1
+                           ? 1
+                           : std::max<std::size_t>(
+                                 1, static_cast<std::size_t>(std::ceil(range * arm[j] / slack)));
+      table.width[d] = d == 1 && moving == 1 ? std::numeric_limits<double>::infinity()
+                                             : range / static_cast<double>(table.cells[d]);
+      total *= table.cells[d];
+    }
+    if (total <= kTableCells) break;
+    slack *= 2.0;
+  }
+  table.lower.resize(table.cells[0] * table.cells[1]);
+  // The pair's distance depends on these joints only: the others stay at mid-range.
+  Eigen::VectorXd q(static_cast<Eigen::Index>(joints_));
+  for (std::size_t j = 0; j < joints_; ++j)
+    q(static_cast<Eigen::Index>(j)) = 0.5 * (lower[j] + upper[j]);
+  std::vector<std::uint8_t> only(pairs_, 0);
+  only[p] = 1;
+  std::vector<double> local(joints_);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (std::size_t a = 0; a < table.cells[0]; ++a) {
+    for (std::size_t b = 0; b < table.cells[1]; ++b) {
+      const std::array<std::size_t, 2> cell{a, b};
+      double loss = 0.0;
+      for (std::size_t d = 0; d < 2; ++d) {
+        if (d == 1 && moving == 1) continue;
+        q(static_cast<Eigen::Index>(table.joint[d])) =
+            table.origin[d] + (static_cast<double>(cell[d]) + 0.5) * table.width[d];
+      }
+      model_->PairDistances(q, only, distances_);
+      model_->PairLeverArmsAtLastQuery(p, local);
+      for (std::size_t d = 0; d < 2; ++d) {
+        if (d == 1 && moving == 1) continue;
+        loss += 0.5 * table.width[d] * local[table.joint[d]];
+      }
+      // Every configuration of the cell is within half a width of its centre in each joint.
+      const double bound = distances_[p] - loss;
+      table.lower[a * table.cells[1] + b] = bound;
+      lowest = std::min(lowest, bound);
+    }
+  }
+  table.slack = slack;
+  table.clear = lowest > margin_;
+  return table.clear;
+}
+
+PathCollisionChecker::TableBound PathCollisionChecker::TableLowerBound(
+    std::size_t p, std::span<const double> q) const {
+  TableBound result;
+  for (const PairTable& table : tables_) {
+    if (table.pair != p) continue;
+    result.tabled = true;
+    result.cell_slack = table.slack;
+    result.lower = -std::numeric_limits<double>::infinity();
+    std::array<std::size_t, 2> cell{};
+    for (std::size_t d = 0; d < 2; ++d) {
+      if (std::isinf(table.width[d])) continue;
+      const double at = (q[table.joint[d]] - table.origin[d]) / table.width[d];
+      if (!(at >= 0.0) || !(at < static_cast<double>(table.cells[d]))) return result;
+      cell[d] = static_cast<std::size_t>(at);
+    }
+    result.lower = table.lower[cell[0] * table.cells[1] + cell[1]];
+  }
+  return result;
+}
+
+bool PathCollisionChecker::TableCertifies(const PairTable& table, const double* q,
+                                          const double* excursion) const {
+  if (table.clear) return true;
+  std::array<std::size_t, 2> first{}, last{};
+  for (std::size_t d = 0; d < 2; ++d) {
+    if (std::isinf(table.width[d])) continue;  // the second axis of a one-joint table
+    const std::size_t j = table.joint[d];
+    const double from = (q[j] - excursion[j] - table.origin[d]) / table.width[d];
+    const double to = (q[j] + excursion[j] - table.origin[d]) / table.width[d];
+    // Beyond the table (outside the joint's range): not certified here.
+    if (!(from >= 0.0) || !(to < static_cast<double>(table.cells[d]))) return false;
+    first[d] = static_cast<std::size_t>(from);
+    last[d] = static_cast<std::size_t>(to);
+  }
+  for (std::size_t a = first[0]; a <= last[0]; ++a) {
+    for (std::size_t b = first[1]; b <= last[1]; ++b) {
+      if (!(table.lower[a * table.cells[1] + b] > margin_)) return false;
+    }
+  }
+  return true;
 }
 
 double PathCollisionChecker::Query(const double* q, bool all_pairs) const {
@@ -82,18 +215,21 @@ double PathCollisionChecker::Query(const double* q, bool all_pairs) const {
     // r_pj / (d_p - margin) over all pairs, and the same over the comfortably clear pairs only
     // (the others are then tested one by one).
     slack_ = distances.array() - margin_;
-    tight_inverse_ = slack_.cwiseInverse();
+    inverse_slack_ = slack_.cwiseInverse();
     tight_.clear();
+    weights_.setZero();
+    loose_weights_.setZero();
     for (std::size_t p = 0; p < pairs_; ++p) {
-      const auto i = static_cast<Eigen::Index>(p);
+      if (tabled_[p] != 0) continue;  // certified by its table first (Certifies)
       const bool tight = distances_[p] < margin_ + kComfortable;
       if (tight) tight_.push_back(p);  // within the capacity reserved for every pair
-      loose_inverse_(i) = tight ? 0.0 : tight_inverse_(i);
-      if (!tight) tight_inverse_(i) = 0.0;
+      double* weights = tight ? weights_.data() : loose_weights_.data();
+      const double inverse = inverse_slack_(static_cast<Eigen::Index>(p));
+      const double* arm = arms_.data() + p * joints_;
+      for (std::size_t j = 0; j < joints_; ++j)
+        weights[j] = std::max(weights[j], arm[j] * inverse);
     }
-    loose_weights_ = (arm_matrix_.array().colwise() * loose_inverse_.array()).colwise().maxCoeff();
-    weights_ = loose_weights_.cwiseMax(
-        (arm_matrix_.array().colwise() * tight_inverse_.array()).colwise().maxCoeff().matrix());
+    weights_ = weights_.cwiseMax(loose_weights_);
   }
   return nearest;
 }
@@ -119,6 +255,14 @@ bool PathCollisionChecker::Certifies(const double* q, const double* excursion) c
   // step_: the bound of how far each joint strays from the query over the stretch.
   step_ = (Eigen::Map<const Eigen::VectorXd>(q, nj) - q_).cwiseAbs() +
           Eigen::Map<const Eigen::VectorXd>(excursion, nj);
+  // The pairs with a table: by the table over the stretch's own box, else as the others.
+  for (const PairTable& table : tables_) {
+    if (!TableCertifies(table, q, excursion) &&
+        !PairCertifies(table.pair,
+                       arm_matrix_.row(static_cast<Eigen::Index>(table.pair)).dot(step_))) {
+      return false;
+    }
+  }
   if (weights_.dot(step_) < 1.0) return true;
   if (loose_weights_.dot(step_) < 1.0) {
     for (const std::size_t p : tight_) {
@@ -130,7 +274,7 @@ bool PathCollisionChecker::Certifies(const double* q, const double* excursion) c
   }
   moved_.noalias() = arm_matrix_ * step_;
   for (std::size_t p = 0; p < pairs_; ++p) {
-    if (!PairCertifies(p, moved_(static_cast<Eigen::Index>(p)))) return false;
+    if (tabled_[p] == 0 && !PairCertifies(p, moved_(static_cast<Eigen::Index>(p)))) return false;
   }
   return true;
 }

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -128,6 +129,67 @@ TEST(PathCollisionCheck, OneQuerySufficesFarFromEverything) {
   const control::CollisionCheckResult r = checker.Check(positions, excursions, 33);
   EXPECT_EQ(r.verdict, CollisionVerdict::kClear);
   EXPECT_EQ(r.queries, 1);
+}
+
+// Pairs moved by at most two joints are certified from tables: the racket's shapes against the
+// wrist_1 link (wrist_2, wrist_3) and the pedestal against the table, net and floor (the rails). At
+// the ready pose the handle's end sits 20 mm below the wrist_1 capsule's end sphere, whose centre
+// is on the wrist_2 axis, so turning wrist_2 by half a radian leaves that distance unchanged: one
+// query, where the lever arm alone (0.215 m) would have certified 15 mm / 0.215 m = 0.07 rad per
+// query. Turning it on to pi swings the handle into the capsule: refused, and everything before the
+// knot where it stops keeps the margin.
+TEST(PathCollisionCheck, TablesCertifyTheWristPairsAlongWrist2) {
+  const robot::CollisionModel model(kUrdf, kGeometry);
+  const double margin = 0.005;
+  const PathCollisionChecker checker(model, Lower(), Upper(), margin);
+  EXPECT_EQ(checker.tabled_pairs(), 5u);
+  std::vector<double> turned = kReady;
+  turned[6] = 0.5;
+  std::vector<double> positions, excursions;
+  StraightPath(kReady, turned, 100, positions, excursions);
+  control::CollisionCheckResult r = checker.Check(positions, excursions, 100);
+  EXPECT_EQ(r.verdict, CollisionVerdict::kClear);
+  EXPECT_EQ(r.queries, 1);
+  EXPECT_GT(DenseMinimum(model, kReady, turned, 100, 100), margin);
+
+  turned[6] = 3.14159265358979;
+  StraightPath(kReady, turned, 100, positions, excursions);
+  r = checker.Check(positions, excursions, 100);
+  ASSERT_NE(r.verdict, CollisionVerdict::kClear);
+  EXPECT_GT(DenseMinimum(model, kReady, turned, 100, r.knot), margin);
+  EXPECT_LT(DenseMinimum(model, kReady, turned, 100, 100), 0.0);  // it does collide
+}
+
+// Every table's bound at random configurations against the pair's exact distance: never above
+// it, and within twice the cells' allowance (2 mm; tables that are clear everywhere use cells
+// 16 times coarser) below it.
+TEST(PathCollisionCheck, PairTablesBoundTheirPairsDistances) {
+  const robot::CollisionModel model(kUrdf, kGeometry);
+  const PathCollisionChecker checker(model, Lower(), Upper(), 0.005);
+  const std::vector<double> lower = Lower(), upper = Upper();
+  core::Rng rng(45);
+  std::vector<double> exact(model.pair_count());
+  Eigen::VectorXd q(static_cast<Eigen::Index>(lower.size()));
+  int checked = 0;
+  double worst_fine = 0.0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    std::vector<double> v(lower.size());
+    for (std::size_t j = 0; j < v.size(); ++j) {
+      v[j] = rng.Uniform(lower[j], upper[j]);
+      q(static_cast<Eigen::Index>(j)) = v[j];
+    }
+    model.PairDistances(q, exact);
+    for (std::size_t p = 0; p < model.pair_count(); ++p) {
+      const control::PathCollisionChecker::TableBound bound = checker.TableLowerBound(p, v);
+      if (!bound.tabled) continue;
+      ASSERT_LE(bound.lower, exact[p] + 1e-12) << "pair " << p << " trial " << trial;
+      ASSERT_GE(bound.lower, exact[p] - 2.0 * bound.cell_slack - 1e-12) << "pair " << p;
+      if (bound.cell_slack < 0.01) worst_fine = std::max(worst_fine, exact[p] - bound.lower);
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 20000 * 5);
+  EXPECT_GT(worst_fine, 0.0005);  // the cells' allowance is really taken
 }
 
 // Chained plans from the ready pose with random actions: every accepted plan's setpoints and

@@ -7,6 +7,7 @@
 // where the certified part ends. docs/control.md, "Collision check".
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -47,6 +48,19 @@ class PathCollisionChecker {
                              int knots) const;
 
   double margin() const { return margin_; }
+  // Pairs moved relative to each other by at most two joints (on the default robot the racket's
+  // shapes against the wrist_1 link, the pedestal against the table, net and floor) are
+  // certified from a table of lower bounds of their distance over those joints' ranges, built
+  // here (docs/control.md).
+  std::size_t tabled_pairs() const { return tables_.size(); }
+  // For tests: pair p's table bound at joint vector q (tabled false without a table, lower
+  // -inf outside the table's ranges) and the largest loss its cells allow.
+  struct TableBound {
+    bool tabled = false;
+    double lower = 0.0;
+    double cell_slack = 0.0;
+  };
+  TableBound TableLowerBound(std::size_t p, std::span<const double> q) const;
   // r_pj, pair-major (pairs x joints).
   std::span<const double> lever_arms() const { return arms_; }
 
@@ -60,6 +74,25 @@ class PathCollisionChecker {
   // The same for pair p alone, given sum_j r_pj step_j (`moved`).
   bool PairCertifies(std::size_t p, double moved) const;
 
+  // A pair's distance over a grid of the (one or two) joints that move it: per cell a lower bound,
+  // the distance at the centre less the lever arms there times half the cell's widths.
+  struct PairTable {
+    std::size_t pair = 0;
+    std::array<std::size_t, 2> joint{};  // (one joint: both the same, one cell along the second)
+    std::array<double, 2> origin{};      // each range's lower end
+    std::array<double, 2> width{};       // the cells' widths
+    std::array<std::size_t, 2> cells{};
+    std::vector<double> lower;  // cells[0] x cells[1], row-major
+    double slack = 0.0;         // the loss a cell's bound allows at most
+    bool clear = false;         // every cell beyond the margin
+  };
+  void BuildTable(std::size_t p, std::span<const double> lower, std::span<const double> upper);
+  // Fills the table with cells that lose at most `slack` each; true if every cell is clear.
+  bool FillTable(PairTable& table, int moving, double slack, std::span<const double> lower,
+                 std::span<const double> upper);
+  // Whether the table certifies the stretch around knot q (its box q +- excursion).
+  bool TableCertifies(const PairTable& table, const double* q, const double* excursion) const;
+
   const robot::CollisionModel* model_;
   std::size_t joints_;
   std::size_t pairs_;
@@ -71,14 +104,15 @@ class PathCollisionChecker {
   mutable std::vector<std::uint8_t> evaluate_;  // the pairs the next query evaluates
   mutable Eigen::VectorXd slack_;               // per pair: distance - margin
   mutable std::vector<std::size_t> tight_;      // the pairs not comfortably clear (capacity: all)
-  mutable Eigen::VectorXd loose_inverse_;       // per pair: 1 / slack, 0 for the tight ones
-  mutable Eigen::VectorXd tight_inverse_;       // per pair: 1 / slack for the tight ones, else 0
+  mutable Eigen::VectorXd inverse_slack_;       // per pair: 1 / slack
   mutable Eigen::RowVectorXd weights_;          // per joint: max over pairs of r_pj / slack_p
   mutable Eigen::RowVectorXd loose_weights_;    // the same over the comfortable pairs
   mutable Eigen::VectorXd step_;                // per joint: a displacement bound (scratch)
   mutable Eigen::VectorXd moved_;               // per pair: sum_j r_pj step_j (scratch)
   mutable std::vector<double> local_arms_;      // the lever arms at q_, pair-major ...
   mutable std::vector<std::uint8_t> local_known_;  // ... for the pairs that have needed them
+  std::vector<PairTable> tables_;
+  std::vector<std::uint8_t> tabled_;  // per pair: has a table
 };
 
 }  // namespace ace::control
