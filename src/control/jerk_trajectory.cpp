@@ -57,6 +57,7 @@ int GuessActiveBounds(const Eigen::Matrix<double, 2, Eigen::Dynamic>& a,
     return value;
   };
   Eigen::Vector2d lambda = Eigen::Vector2d::Zero();
+  double now = 0.0;  // psi(lambda)
   const double scale = b.norm() + 1e-300;
   for (int iteration = 0; iteration < 16; ++iteration) {
     Eigen::Vector2d gradient = -b;
@@ -76,11 +77,14 @@ int GuessActiveBounds(const Eigen::Matrix<double, 2, Eigen::Dynamic>& a,
         -(jacobian(0, 0) * gradient(1) - jacobian(1, 0) * gradient(0)) / det);
     const double slope = gradient.dot(step);
     if (!(slope < 0.0)) break;
-    const double now = psi(lambda);
     double s = 1.0;
-    while (s > 1e-6 && psi(lambda + s * step) > now + 1e-4 * s * slope)
+    double next = psi(lambda + step);
+    while (s > 1e-6 && next > now + 1e-4 * s * slope) {
       s *= 0.5;
+      next = psi(lambda + s * step);
+    }
     lambda += s * step;
+    now = next;
   }
   int count = 0;
   for (int i = 0; i < T && count < static_cast<int>(out.size()); ++i) {

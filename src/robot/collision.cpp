@@ -152,17 +152,18 @@ std::array<Eigen::Vector3d, 8> Corners(const Box& box) {
   return corners;
 }
 
-// The largest distance(p) over the points p of a capsule or box, for a convex distance (to a
-// point or a line): attained at a capsule's end (plus its radius) or a corner.
-template <class Distance>
-double Farthest(const CollisionShape& shape, const Distance& distance) {
+// The largest distance over the points of a capsule or box, for a convex distance (to a point or
+// a line) given as its square: attained at a capsule's end (plus its radius) or a corner.
+template <class SquaredDistance>
+double Farthest(const CollisionShape& shape, const SquaredDistance& squared) {
   if (shape.kind == CollisionShape::Kind::kCapsule) {
-    return std::max(distance(shape.capsule.a), distance(shape.capsule.b)) + shape.capsule.radius;
+    return std::sqrt(std::max(squared(shape.capsule.a), squared(shape.capsule.b))) +
+           shape.capsule.radius;
   }
   double reach = 0.0;
   for (const Eigen::Vector3d& corner : Corners(shape.box))
-    reach = std::max(reach, distance(corner));
-  return reach;
+    reach = std::max(reach, squared(corner));
+  return std::sqrt(reach);
 }
 
 // The 12 edges of a box as corner index pairs (corners differ in one bit).
@@ -647,14 +648,16 @@ double CollisionModel::Reach(std::size_t i, const PlacedShape& shape, std::span<
                              std::span<const double> upper) const {
   // The largest distance(T p) over the shape's points, for a rigid transform T and a convex
   // distance (to a point or a line): attained at a capsule's end (plus its radius) or a corner.
-  const auto farthest = [&](const Eigen::Isometry3d& t, const auto& distance) {
-    return Farthest(shape.local, [&](const Eigen::Vector3d& p) { return distance(t * p); });
+  const auto farthest = [&](const Eigen::Isometry3d& t, const auto& squared) {
+    return Farthest(shape.local, [&](const Eigen::Vector3d& p) { return squared(t * p); });
   };
   // Joint i's child frame, whose axis passes through its origin, to the next movable joint's
   // child frame (or the shape's link): fixed joints only, so exactly known.
   const Eigen::Vector3d axis = joints_[i].axis;
-  const auto from_axis = [&](const Eigen::Vector3d& p) { return (p - p.dot(axis) * axis).norm(); };
-  const auto from_origin = [](const Eigen::Vector3d& p) { return p.norm(); };
+  const auto from_axis = [&](const Eigen::Vector3d& p) {
+    return (p - p.dot(axis) * axis).squaredNorm();
+  };
+  const auto from_origin = [](const Eigen::Vector3d& p) { return p.squaredNorm(); };
   Eigen::Isometry3d chain = Eigen::Isometry3d::Identity();
   std::size_t m = i + 1;
   for (; m < shape.link && joints_[m].type == Joint::Type::kFixed; ++m)
@@ -664,7 +667,7 @@ double CollisionModel::Reach(std::size_t i, const PlacedShape& shape, std::span<
   // next movable joint's origin, each such joint's offset to the next (exact through the fixed
   // joints between; a prismatic one at its largest extension), and the farthest point of the
   // shape from the last one's origin (exact: rotations about that origin keep distances).
-  double reach = from_axis(chain * joints_[m].origin.translation());
+  double reach = std::sqrt(from_axis(chain * joints_[m].origin.translation()));
   for (;;) {
     const Joint& movable = joints_[m];
     if (movable.type == Joint::Type::kPrismatic) {
@@ -720,7 +723,7 @@ void CollisionModel::PairLeverArmsAtLastQuery(std::size_t pair, std::span<double
     const Eigen::Vector3d origin = frame.translation();
     out[j.q_index] = Farthest(moved.world, [&](const Eigen::Vector3d& p) {
       const Eigen::Vector3d r = p - origin;
-      return (r - r.dot(axis) * axis).norm();
+      return (r - r.dot(axis) * axis).squaredNorm();
     });
   }
 }
