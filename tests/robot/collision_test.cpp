@@ -406,15 +406,20 @@ TEST_F(CollisionModelTest, QueriesDoNotAllocate) {
   EXPECT_TRUE(std::isfinite(sum));
 }
 
-// What the controller's collision check relies on: a joint moved by dq changes each separated
-// pair's distance by at most r_pj |dq|; the rails do not change self distances.
-TEST_F(CollisionModelTest, PairLeverArmsBoundHowFastEachDistanceChanges) {
+// The URDF's joint ranges, in joint order.
+void UrdfJointRanges(std::vector<double>& lower, std::vector<double>& upper) {
   const RobotKinematics kinematics(kUrdf);
-  std::vector<double> lower, upper;
   for (const ModelJointLimit& limit : kinematics.model_limits()) {
     lower.push_back(limit.lower);
     upper.push_back(limit.upper);
   }
+}
+
+// What the controller's collision check relies on: a joint moved by dq changes each separated
+// pair's distance by at most r_pj |dq|; the rails do not change self distances.
+TEST_F(CollisionModelTest, PairLeverArmsBoundHowFastEachDistanceChanges) {
+  std::vector<double> lower, upper;
+  UrdfJointRanges(lower, upper);
   const std::size_t pairs = model_.pair_count();
   const std::vector<double> arms = model_.PairLeverArms(lower, upper);
   ASSERT_EQ(arms.size(), pairs * 8);
@@ -456,12 +461,8 @@ TEST_F(CollisionModelTest, PairLeverArmsBoundHowFastEachDistanceChanges) {
 // at once, small and large (up to 1 rad or m per joint); they never exceed the range-wide arms,
 // and are well below them on average (what the path check gains).
 TEST_F(CollisionModelTest, PairLeverArmsAtLastQueryBoundMovesOfEveryJoint) {
-  const RobotKinematics kinematics(kUrdf);
   std::vector<double> lower, upper;
-  for (const ModelJointLimit& limit : kinematics.model_limits()) {
-    lower.push_back(limit.lower);
-    upper.push_back(limit.upper);
-  }
+  UrdfJointRanges(lower, upper);
   const std::size_t pairs = model_.pair_count();
   const std::vector<double> arms = model_.PairLeverArms(lower, upper);
   std::vector<double> before(pairs), after(pairs), local(8);
