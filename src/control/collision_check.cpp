@@ -16,10 +16,9 @@ namespace {
 constexpr double kComfortable = 0.2;
 
 // Pair tables: the cells are sized so that their lower bounds lose at most kTableSlack to the
-// lever arms (doubled until the table has at most kTableCells cells); first with the coarse
-// kTableSlack * 16, which suffices for a pair that never comes near the margin.
-constexpr double kTableSlack = 0.002;  // [m]
-constexpr double kTableCoarsening = 16.0;
+// lever arms (doubled until the table has at most kTableCells cells); first with 16 and 4 times
+// that, which suffice for a pair that never comes near the margin.
+constexpr double kTableSlack = 0.008;  // [m]
 constexpr std::size_t kTableCells = 100000;
 
 }  // namespace
@@ -83,7 +82,7 @@ void PathCollisionChecker::BuildTable(std::size_t p, std::span<const double> low
     // A second axis of one cell over a dummy joint: the first joint again, unconstrained.
     table.joint[1] = table.joint[0];
   }
-  for (const double slack : {kTableSlack * kTableCoarsening, kTableSlack}) {
+  for (const double slack : {16.0 * kTableSlack, 4.0 * kTableSlack, kTableSlack}) {
     if (FillTable(table, moving, slack, lower, upper)) break;
   }
   tabled_[p] = 1;

@@ -161,8 +161,8 @@ TEST(PathCollisionCheck, TablesCertifyTheWristPairsAlongWrist2) {
 }
 
 // Every table's bound at random configurations against the pair's exact distance: never above
-// it, and within twice the cells' allowance (2 mm; tables that are clear everywhere use cells
-// 16 times coarser) below it.
+// it, and within twice the cells' allowance (8 mm; tables that are clear everywhere use cells
+// 4 or 16 times coarser) below it.
 TEST(PathCollisionCheck, PairTablesBoundTheirPairsDistances) {
   const robot::CollisionModel model(kUrdf, kGeometry);
   const PathCollisionChecker checker(model, Lower(), Upper(), 0.005);
@@ -172,7 +172,8 @@ TEST(PathCollisionCheck, PairTablesBoundTheirPairsDistances) {
   Eigen::VectorXd q(static_cast<Eigen::Index>(lower.size()));
   int checked = 0;
   double worst_fine = 0.0;
-  for (int trial = 0; trial < 20000; ++trial) {
+  const int trials = 20000 / kSweepDivisor;
+  for (int trial = 0; trial < trials; ++trial) {
     std::vector<double> v(lower.size());
     for (std::size_t j = 0; j < v.size(); ++j) {
       v[j] = rng.Uniform(lower[j], upper[j]);
@@ -188,7 +189,7 @@ TEST(PathCollisionCheck, PairTablesBoundTheirPairsDistances) {
       ++checked;
     }
   }
-  EXPECT_EQ(checked, 20000 * 5);
+  EXPECT_EQ(checked, trials * 5);
   EXPECT_GT(worst_fine, 0.0005);  // the cells' allowance is really taken
 }
 

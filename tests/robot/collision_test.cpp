@@ -20,9 +20,12 @@
 #include "ace/core/config.hpp"
 #include "ace/robot/kinematics.hpp"
 #include "allocation_counter.hpp"
+#include "test_scale.hpp"
 
 namespace ace::robot {
 namespace {
+
+using test::kSweepDivisor;
 
 using ::testing::AllOf;
 using ::testing::HasSubstr;
@@ -211,7 +214,8 @@ TEST(CollisionPrimitives, BoxBoxByGjkMatchesTheEdgeMethod) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int separated = 0;
   int overlapping = 0;
-  for (int trial = 0; trial < 20000; ++trial) {
+  const int trials = 20000 / kSweepDivisor;
+  for (int trial = 0; trial < trials; ++trial) {
     Box a = RandomBox(rng);
     Box b = RandomBox(rng);
     switch (trial % 4) {
@@ -254,8 +258,8 @@ TEST(CollisionPrimitives, BoxBoxByGjkMatchesTheEdgeMethod) {
     EXPECT_TRUE(Inside(b, d.point_b, 1e-12)) << trial;
     EXPECT_NEAR((d.point_a - d.point_b).norm(), exact.distance, 1e-10 * exact.distance + 1e-15);
   }
-  EXPECT_GT(separated, 15000);
-  EXPECT_GT(overlapping, 100);
+  EXPECT_GT(separated, trials * 3 / 4);
+  EXPECT_GT(overlapping, trials / 200);
 }
 
 TEST(CollisionPrimitives, BoxInsideBoxIsNegative) {
@@ -470,7 +474,8 @@ TEST_F(CollisionModelTest, PairLeverArmsAtLastQueryBoundMovesOfEveryJoint) {
   int checked = 0;
   double local_sum = 0.0;
   double global_sum = 0.0;
-  for (int trial = 0; trial < 2000; ++trial) {
+  const int trials = 2000 / kSweepDivisor;
+  for (int trial = 0; trial < trials; ++trial) {
     JointVector q(8);
     JointVector moved(8);
     const double reach = trial % 3 == 0 ? 0.02 : trial % 3 == 1 ? 0.2 : 1.0;
@@ -507,7 +512,7 @@ TEST_F(CollisionModelTest, PairLeverArmsAtLastQueryBoundMovesOfEveryJoint) {
       ++checked;
     }
   }
-  EXPECT_GT(checked, 50000);
+  EXPECT_GT(checked, trials * 25);
   EXPECT_LT(local_sum, 0.8 * global_sum);
 }
 

@@ -40,11 +40,9 @@ int RunPlan(const app::AceConfig& config, double margin, std::istream& in, std::
   const nlohmann::json request = ParseJsonObject(text);
   ExpectOnlyKeys(request, {"joints", "action", "reset"}, "plan request");
   const double period = config.joint_dynamics.command_period;
-  // The robot's collision geometry, as the simulator reads it (`sim.robot`).
-  const robot::CollisionModel model(config.world.robot.urdf, config.world.robot.collision);
-  control::StepPlanner planner(config.joint_limits, control::kPolicyHorizonSegments, period, model,
-                               margin);
-  const int n = planner.joints();
+  // The request is read in full before the planner is built (its collision check's tables take
+  // a while), so that a malformed one fails at once.
+  const auto n = static_cast<int>(config.joint_limits.size());
   if (!request.contains("joints") || !request["joints"].is_array() ||
       static_cast<int>(request["joints"].size()) != n) {
     throw InputError("plan request: joints: expected an array of " + std::to_string(n) +
@@ -88,6 +86,10 @@ int RunPlan(const app::AceConfig& config, double margin, std::istream& in, std::
     }
     reset = r.get<std::vector<double>>();
   }
+  // The robot's collision geometry, as the simulator reads it (`sim.robot`).
+  const robot::CollisionModel model(config.world.robot.urdf, config.world.robot.collision);
+  control::StepPlanner planner(config.joint_limits, control::kPolicyHorizonSegments, period, model,
+                               margin);
   if (!planner.SetResetConfiguration(reset)) {
     throw InputError(
         "plan request: reset: the configuration is outside the joint limits (robot.limits)");
