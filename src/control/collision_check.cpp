@@ -38,11 +38,7 @@ const char* ToString(CollisionVerdict verdict) {
 PathCollisionChecker::PathCollisionChecker(const robot::CollisionModel& model,
                                            std::span<const double> lower,
                                            std::span<const double> upper, double margin)
-    : model_(&model),
-      joints_(model.joint_count()),
-      pairs_(model.pair_count()),
-      arms_(model.PairLeverArms(lower, upper)),
-      margin_(margin) {
+    : model_(&model), joints_(model.joint_count()), pairs_(model.pair_count()), margin_(margin) {
   if (!(margin >= 0.0)) throw std::invalid_argument("PathCollisionChecker: margin < 0");
   q_ = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(joints_));
   distances_.assign(pairs_, 0.0);
@@ -50,9 +46,9 @@ PathCollisionChecker::PathCollisionChecker(const robot::CollisionModel& model,
   local_arms_.assign(pairs_ * joints_, 0.0);
   local_known_.assign(pairs_, 0);
   tight_.reserve(pairs_);
-  arm_matrix_ =
-      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          arms_.data(), static_cast<Eigen::Index>(pairs_), static_cast<Eigen::Index>(joints_));
+  const std::vector<double> arms = model.PairLeverArms(lower, upper);
+  arms_ = Eigen::Map<const decltype(arms_)>(arms.data(), static_cast<Eigen::Index>(pairs_),
+                                            static_cast<Eigen::Index>(joints_));
   const auto np = static_cast<Eigen::Index>(pairs_);
   const auto nj = static_cast<Eigen::Index>(joints_);
   slack_ = Eigen::VectorXd::Zero(np);
@@ -68,44 +64,38 @@ PathCollisionChecker::PathCollisionChecker(const robot::CollisionModel& model,
 
 void PathCollisionChecker::BuildTable(std::size_t p, std::span<const double> lower,
                                       std::span<const double> upper) {
-  const double* arm = arms_.data() + p * joints_;
   PairTable table;
   table.pair = p;
-  int moving = 0;
   for (std::size_t j = 0; j < joints_; ++j) {
-    if (arm[j] == 0.0) continue;
-    if (moving == 2) return;  // three or more joints: left to the queries
-    table.joint[static_cast<std::size_t>(moving++)] = j;
+    if (arms_(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(j)) == 0.0) continue;
+    if (table.axes == 2) return;  // three or more joints: left to the queries
+    table.joint[table.axes++] = j;
   }
-  if (moving == 0) return;  // (a pair no joint moves)
-  if (moving == 1) {
-    // A second axis of one cell over a dummy joint: the first joint again, unconstrained.
-    table.joint[1] = table.joint[0];
-  }
+  if (table.axes == 0) return;  // (a pair no joint moves)
   for (const double slack : {16.0 * kTableSlack, 4.0 * kTableSlack, kTableSlack}) {
-    if (FillTable(table, moving, slack, lower, upper)) break;
+    if (FillTable(table, slack, lower, upper)) break;
   }
   tabled_[p] = 1;
   tables_.push_back(std::move(table));
 }
 
-bool PathCollisionChecker::FillTable(PairTable& table, int moving, double slack,
-                                     std::span<const double> lower, std::span<const double> upper) {
+bool PathCollisionChecker::FillTable(PairTable& table, double slack, std::span<const double> lower,
+                                     std::span<const double> upper) {
   const std::size_t p = table.pair;
-  const double* arm = arms_.data() + p * joints_;
-  // Cells of width w_d = slack / r_d along each joint (a lower bound's loss r_d w_d / 2 each).
+  const auto arm = [&](std::size_t j) {
+    return arms_(static_cast<Eigen::Index>(p), static_cast<Eigen::Index>(j));
+  };
+  // Cells of width w_d = slack / r_d along each axis (a lower bound's loss r_d w_d / 2 each);
+  // an unused second axis keeps one cell.
   for (;;) {
     std::size_t total = 1;
-    for (std::size_t d = 0; d < 2; ++d) {
+    for (std::size_t d = 0; d < table.axes; ++d) {
       const std::size_t j = table.joint[d];
       const double range = upper[j] - lower[j];
       table.origin[d] = lower[j];
-      table.cells[d] = d == 1 && moving == 1
-                           ? 1
-                           : std::max<std::size_t>(
-                                 1, static_cast<std::size_t>(std::ceil(range * arm[j] / slack)));
-      table.width[d] = d == 1 && moving == 1 ? std::numeric_limits<double>::infinity()
-                                             : range / static_cast<double>(table.cells[d]);
+      table.cells[d] =
+          std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(range * arm(j) / slack)));
+      table.width[d] = range / static_cast<double>(table.cells[d]);
       total *= table.cells[d];
     }
     if (total <= kTableCells) break;
@@ -123,19 +113,16 @@ bool PathCollisionChecker::FillTable(PairTable& table, int moving, double slack,
   for (std::size_t a = 0; a < table.cells[0]; ++a) {
     for (std::size_t b = 0; b < table.cells[1]; ++b) {
       const std::array<std::size_t, 2> cell{a, b};
-      double loss = 0.0;
-      for (std::size_t d = 0; d < 2; ++d) {
-        if (d == 1 && moving == 1) continue;
+      for (std::size_t d = 0; d < table.axes; ++d) {
         q(static_cast<Eigen::Index>(table.joint[d])) =
             table.origin[d] + (static_cast<double>(cell[d]) + 0.5) * table.width[d];
       }
       model_->PairDistances(q, only, distances_);
       model_->PairLeverArmsAtLastQuery(p, local);
-      for (std::size_t d = 0; d < 2; ++d) {
-        if (d == 1 && moving == 1) continue;
+      // Every configuration of the cell is within half a width of its centre along each axis.
+      double loss = 0.0;
+      for (std::size_t d = 0; d < table.axes; ++d)
         loss += 0.5 * table.width[d] * local[table.joint[d]];
-      }
-      // Every configuration of the cell is within half a width of its centre in each joint.
       const double bound = distances_[p] - loss;
       table.lower[a * table.cells[1] + b] = bound;
       lowest = std::min(lowest, bound);
@@ -146,6 +133,24 @@ bool PathCollisionChecker::FillTable(PairTable& table, int moving, double slack,
   return table.clear;
 }
 
+bool PathCollisionChecker::CellRange(const PairTable& table, const double* q,
+                                     const double* excursion, std::array<std::size_t, 2>& first,
+                                     std::array<std::size_t, 2>& last) const {
+  first = {0, 0};
+  last = {0, 0};
+  for (std::size_t d = 0; d < table.axes; ++d) {
+    const std::size_t j = table.joint[d];
+    const double spread = excursion != nullptr ? excursion[j] : 0.0;
+    const double from = (q[j] - spread - table.origin[d]) / table.width[d];
+    const double to = (q[j] + spread - table.origin[d]) / table.width[d];
+    // Beyond the table (outside the joint's range): not covered.
+    if (!(from >= 0.0) || !(to < static_cast<double>(table.cells[d]))) return false;
+    first[d] = static_cast<std::size_t>(from);
+    last[d] = static_cast<std::size_t>(to);
+  }
+  return true;
+}
+
 PathCollisionChecker::TableBound PathCollisionChecker::TableLowerBound(
     std::size_t p, std::span<const double> q) const {
   TableBound result;
@@ -153,15 +158,10 @@ PathCollisionChecker::TableBound PathCollisionChecker::TableLowerBound(
     if (table.pair != p) continue;
     result.tabled = true;
     result.cell_slack = table.slack;
-    result.lower = -std::numeric_limits<double>::infinity();
-    std::array<std::size_t, 2> cell{};
-    for (std::size_t d = 0; d < 2; ++d) {
-      if (std::isinf(table.width[d])) continue;
-      const double at = (q[table.joint[d]] - table.origin[d]) / table.width[d];
-      if (!(at >= 0.0) || !(at < static_cast<double>(table.cells[d]))) return result;
-      cell[d] = static_cast<std::size_t>(at);
-    }
-    result.lower = table.lower[cell[0] * table.cells[1] + cell[1]];
+    std::array<std::size_t, 2> cell{}, same{};
+    result.lower = CellRange(table, q.data(), nullptr, cell, same)
+                       ? table.lower[cell[0] * table.cells[1] + cell[1]]
+                       : -std::numeric_limits<double>::infinity();
   }
   return result;
 }
@@ -170,16 +170,7 @@ bool PathCollisionChecker::TableCertifies(const PairTable& table, const double* 
                                           const double* excursion) const {
   if (table.clear) return true;
   std::array<std::size_t, 2> first{}, last{};
-  for (std::size_t d = 0; d < 2; ++d) {
-    if (std::isinf(table.width[d])) continue;  // the second axis of a one-joint table
-    const std::size_t j = table.joint[d];
-    const double from = (q[j] - excursion[j] - table.origin[d]) / table.width[d];
-    const double to = (q[j] + excursion[j] - table.origin[d]) / table.width[d];
-    // Beyond the table (outside the joint's range): not certified here.
-    if (!(from >= 0.0) || !(to < static_cast<double>(table.cells[d]))) return false;
-    first[d] = static_cast<std::size_t>(from);
-    last[d] = static_cast<std::size_t>(to);
-  }
+  if (!CellRange(table, q, excursion, first, last)) return false;
   for (std::size_t a = first[0]; a <= last[0]; ++a) {
     for (std::size_t b = first[1]; b <= last[1]; ++b) {
       if (!(table.lower[a * table.cells[1] + b] > margin_)) return false;
@@ -200,7 +191,7 @@ double PathCollisionChecker::Query(const double* q, bool all_pairs) const {
     std::fill(evaluate_.begin(), evaluate_.end(), 1);
   } else {
     step_ = (to - q_).cwiseAbs();
-    moved_.noalias() = arm_matrix_ * step_;
+    moved_.noalias() = arms_ * step_;
     distances -= moved_;
     for (std::size_t p = 0; p < pairs_; ++p)
       evaluate_[p] = distances_[p] < margin_ + kComfortable ? 1 : 0;
@@ -224,7 +215,7 @@ double PathCollisionChecker::Query(const double* q, bool all_pairs) const {
       if (tight) tight_.push_back(p);  // within the capacity reserved for every pair
       double* weights = tight ? weights_.data() : loose_weights_.data();
       const double inverse = inverse_slack_(static_cast<Eigen::Index>(p));
-      const double* arm = arms_.data() + p * joints_;
+      const double* arm = arms_.data() + p * joints_;  // (row-major: the pair's row)
       for (std::size_t j = 0; j < joints_; ++j)
         weights[j] = std::max(weights[j], arm[j] * inverse);
     }
@@ -257,21 +248,20 @@ bool PathCollisionChecker::Certifies(const double* q, const double* excursion) c
   // The pairs with a table: by the table over the stretch's own box, else as the others.
   for (const PairTable& table : tables_) {
     if (!TableCertifies(table, q, excursion) &&
-        !PairCertifies(table.pair,
-                       arm_matrix_.row(static_cast<Eigen::Index>(table.pair)).dot(step_))) {
+        !PairCertifies(table.pair, arms_.row(static_cast<Eigen::Index>(table.pair)).dot(step_))) {
       return false;
     }
   }
   if (weights_.dot(step_) < 1.0) return true;
   if (loose_weights_.dot(step_) < 1.0) {
     for (const std::size_t p : tight_) {
-      if (!PairCertifies(p, arm_matrix_.row(static_cast<Eigen::Index>(p)).dot(step_))) {
+      if (!PairCertifies(p, arms_.row(static_cast<Eigen::Index>(p)).dot(step_))) {
         return false;
       }
     }
     return true;
   }
-  moved_.noalias() = arm_matrix_ * step_;
+  moved_.noalias() = arms_ * step_;
   for (std::size_t p = 0; p < pairs_; ++p) {
     if (tabled_[p] == 0 && !PairCertifies(p, moved_(static_cast<Eigen::Index>(p)))) return false;
   }

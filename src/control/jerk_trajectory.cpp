@@ -7,6 +7,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <Eigen/LU>
+
 namespace ace::control {
 namespace {
 
@@ -71,10 +73,7 @@ int GuessActiveBounds(const Eigen::Matrix<double, 2, Eigen::Dynamic>& a,
     if (gradient.norm() <= 1e-12 * scale) break;
     // Two free rows at least keep the Jacobian regular; fewer: a tiny ridge.
     jacobian.diagonal().array() += 1e-12 * (jacobian.trace() + 1.0);
-    const double det = jacobian(0, 0) * jacobian(1, 1) - jacobian(0, 1) * jacobian(1, 0);
-    const Eigen::Vector2d step(
-        -(jacobian(1, 1) * gradient(0) - jacobian(0, 1) * gradient(1)) / det,
-        -(jacobian(0, 0) * gradient(1) - jacobian(1, 0) * gradient(0)) / det);
+    const Eigen::Vector2d step = -(jacobian.inverse() * gradient);  // (closed form for 2 x 2)
     const double slope = gradient.dot(step);
     if (!(slope < 0.0)) break;
     double s = 1.0;
@@ -128,9 +127,7 @@ JerkTrajectoryPlanner::JerkTrajectoryPlanner(int segments, double period,
   drop_unreachable_rows_ = drop_unreachable_rows;
   guess_cold_start_ = guess_cold_start;
   terminal_rows_ = rows.topRows(2);
-  const Eigen::Matrix2d gram = terminal_rows_ * terminal_rows_.transpose();
-  terminal_gram_inverse_ << gram(1, 1), -gram(0, 1), -gram(1, 0), gram(0, 0);
-  terminal_gram_inverse_ /= gram(0, 0) * gram(1, 1) - gram(0, 1) * gram(1, 0);
+  terminal_gram_inverse_ = (terminal_rows_ * terminal_rows_.transpose()).eval().inverse();
   guess_.resize(static_cast<std::size_t>(T));
   row_reach_ = rows.cwiseAbs().rowwise().sum();
   f_ = Eigen::VectorXd::Zero(T);

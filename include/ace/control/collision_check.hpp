@@ -62,7 +62,9 @@ class PathCollisionChecker {
   };
   TableBound TableLowerBound(std::size_t p, std::span<const double> q) const;
   // r_pj, pair-major (pairs x joints).
-  std::span<const double> lever_arms() const { return arms_; }
+  std::span<const double> lever_arms() const {
+    return {arms_.data(), static_cast<std::size_t>(arms_.size())};
+  }
 
  private:
   // Measures the pair distances at joint vector q: every pair if `all_pairs`, else those whose
@@ -78,26 +80,31 @@ class PathCollisionChecker {
   // the distance at the centre less the lever arms there times half the cell's widths.
   struct PairTable {
     std::size_t pair = 0;
-    std::array<std::size_t, 2> joint{};  // (one joint: both the same, one cell along the second)
+    std::size_t axes = 0;                // the joints that move the pair: 1 or 2
+    std::array<std::size_t, 2> joint{};  // their indices
     std::array<double, 2> origin{};      // each range's lower end
     std::array<double, 2> width{};       // the cells' widths
-    std::array<std::size_t, 2> cells{};
+    std::array<std::size_t, 2> cells{1, 1};
     std::vector<double> lower;  // cells[0] x cells[1], row-major
     double slack = 0.0;         // the loss a cell's bound allows at most
     bool clear = false;         // every cell beyond the margin
   };
   void BuildTable(std::size_t p, std::span<const double> lower, std::span<const double> upper);
   // Fills the table with cells that lose at most `slack` each; true if every cell is clear.
-  bool FillTable(PairTable& table, int moving, double slack, std::span<const double> lower,
+  bool FillTable(PairTable& table, double slack, std::span<const double> lower,
                  std::span<const double> upper);
+  // The cells the box q +- excursion (q alone for a null excursion) touches; false if it leaves
+  // the table's ranges.
+  bool CellRange(const PairTable& table, const double* q, const double* excursion,
+                 std::array<std::size_t, 2>& first, std::array<std::size_t, 2>& last) const;
   // Whether the table certifies the stretch around knot q (its box q +- excursion).
   bool TableCertifies(const PairTable& table, const double* q, const double* excursion) const;
 
   const robot::CollisionModel* model_;
   std::size_t joints_;
   std::size_t pairs_;
-  std::vector<double> arms_;    // r_pj over the joint ranges, pair-major (pairs x joints)
-  Eigen::MatrixXd arm_matrix_;  // the same as a matrix
+  // r_pj over the joint ranges, pairs x joints (row-major: a pair's arms are contiguous).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> arms_;
   double margin_;
   mutable Eigen::VectorXd q_;                   // the last query's joint vector
   mutable std::vector<double> distances_;       // of every pair there (or lower bounds)
