@@ -21,7 +21,7 @@ packages=(
   libeigen3-dev libyaml-cpp-dev libzstd-dev
   libfastcdr-dev libfastrtps-dev fastddsgen
   libcli11-dev nlohmann-json3-dev
-  libopencv-dev libonnx-dev libprotobuf-dev
+  libopencv-dev libonnx-dev libprotobuf-dev libceres-dev
   liburdfdom-dev liborocos-kdl-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )

@@ -25,6 +25,32 @@ double RadialSlope(const std::array<double, 5>& k, double r) {
   return 1.0 + r2 * (3.0 * k[0] + r2 * (5.0 * k[1] + r2 * 7.0 * k[4]));
 }
 
+// d(a', b') / d(a, b) of the distortion equations at normalised coordinates (a, b).
+Eigen::Matrix2d NormalisedDistortionJacobian(const std::array<double, 5>& d, double a, double b) {
+  const auto& [k1, k2, p1, p2, k3] = d;
+  const double r2 = a * a + b * b;
+  const double s = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double ds = k1 + r2 * (2.0 * k2 + r2 * 3.0 * k3);  // ds / d(r^2)
+  Eigen::Matrix2d j;
+  j(0, 0) = s + 2.0 * a * a * ds + 2.0 * p1 * b + 6.0 * p2 * a;
+  j(0, 1) = 2.0 * a * b * ds + 2.0 * p1 * a + 2.0 * p2 * b;
+  j(1, 0) = j(0, 1);
+  j(1, 1) = s + 2.0 * b * b * ds + 6.0 * p1 * b + 2.0 * p2 * a;
+  return j;
+}
+
+// The normalised radius out to which a camera's model is used: twice that of the image's corners
+// without distortion.
+double NormalisedRange(const CameraCalibration& c) {
+  const Eigen::Matrix3d& k = c.camera_matrix;
+  double corner = 0.0;
+  for (const double u : {-0.5, c.width - 0.5}) {
+    for (const double v : {-0.5, c.height - 0.5})
+      corner = std::max(corner, std::hypot((u - k(0, 2)) / k(0, 0), (v - k(1, 2)) / k(1, 1)));
+  }
+  return 2.0 * corner;
+}
+
 }  // namespace
 
 Eigen::Matrix3d LookAtRotation(const Eigen::Vector3d& centre, const Eigen::Vector3d& target) {
@@ -59,21 +85,18 @@ std::string CheckCalibration(const CameraCalibration& c) {
   if (orthogonality > 1e-9 || std::abs(c.rotation.determinant() - 1.0) > 1e-9) {
     return "rotation: expected a rotation matrix (R'R = I and det R = 1 to 1e-9)";
   }
-  // One-to-one: the radial map must keep increasing out to the corners. Their normalised radius
-  // without distortion, doubled, covers the corners' true radius for any distortion that does
-  // not pull the corners in to half their radius (an assumption, not a measurement: the placed
-  // rig has no distortion).
-  double corner = 0.0;
-  for (const double u : {-0.5, c.width - 0.5}) {
-    for (const double v : {-0.5, c.height - 0.5})
-      corner = std::max(corner, std::hypot((u - k(0, 2)) / k(0, 0), (v - k(1, 2)) / k(1, 1)));
-  }
+  // One-to-one: the radial map must keep increasing out to the model's range, twice the image
+  // corners' normalised radius without distortion. That covers the corners' true radius for any
+  // distortion that does not pull the corners in to half their radius (an assumption, not a
+  // measurement: the placed rig has no distortion).
+  const double range = NormalisedRange(c);
   constexpr int kSamples = 256;
   for (int i = 0; i <= kSamples; ++i) {
-    const double r = 2.0 * corner * i / kSamples;
+    const double r = range * i / kSamples;
     if (!(RadialSlope(c.distortion, r) > 0.0)) {
       why << "distortion: the radial map stops increasing at normalised radius " << r
-          << " (the image's corners are at " << corner << "): expected one-to-one over the image";
+          << " (the image's corners are at " << range / 2.0
+          << "): expected one-to-one over the image";
       return why.str();
     }
   }
@@ -87,6 +110,8 @@ CameraModel::CameraModel(const CameraCalibration& calibration) : calibration_(ca
                                 std::to_string(calibration.id) + "): " + why);
   }
   centre_ = -calibration_.rotation.transpose() * calibration_.translation;
+  const double range = NormalisedRange(calibration_);
+  max_normalised_radius2_ = range * range;
 }
 
 Eigen::Vector3d CameraModel::ToCamera(const Eigen::Vector3d& world) const {
@@ -96,7 +121,9 @@ Eigen::Vector3d CameraModel::ToCamera(const Eigen::Vector3d& world) const {
 std::optional<Eigen::Vector2d> CameraModel::Project(const Eigen::Vector3d& world) const {
   const Eigen::Vector3d c = ToCamera(world);
   if (!(c.z() > 0.0)) return std::nullopt;
-  return Distort(c.head<2>() / c.z());
+  const Eigen::Vector2d n = c.head<2>() / c.z();
+  if (!(n.squaredNorm() <= max_normalised_radius2_)) return std::nullopt;
+  return Distort(n);
 }
 
 Eigen::Vector2d CameraModel::Distort(const Eigen::Vector2d& n) const {
@@ -122,19 +149,35 @@ Eigen::Vector2d CameraModel::Undistort(const Eigen::Vector2d& pixel) const {
     const double b = n.y();
     const double r2 = a * a + b * b;
     const double s = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-    const double ds = k1 + r2 * (2.0 * k2 + r2 * 3.0 * k3);  // ds / d(r^2)
     const Eigen::Vector2d residual(a * s + 2.0 * p1 * a * b + p2 * (r2 + 2.0 * a * a) - target.x(),
                                    b * s + p1 * (r2 + 2.0 * b * b) + 2.0 * p2 * a * b - target.y());
-    Eigen::Matrix2d jacobian;
-    jacobian(0, 0) = s + 2.0 * a * a * ds + 2.0 * p1 * b + 6.0 * p2 * a;
-    jacobian(0, 1) = 2.0 * a * b * ds + 2.0 * p1 * a + 2.0 * p2 * b;
-    jacobian(1, 0) = jacobian(0, 1);
-    jacobian(1, 1) = s + 2.0 * b * b * ds + 6.0 * p1 * b + 2.0 * p2 * a;
+    const Eigen::Matrix2d jacobian = NormalisedDistortionJacobian(calibration_.distortion, a, b);
     const Eigen::Vector2d step = jacobian.inverse() * residual;
     n -= step;
     if (step.norm() <= 1e-15 * (1.0 + n.norm())) break;
   }
   return n;
+}
+
+Eigen::Matrix2d CameraModel::DistortionJacobian(const Eigen::Vector2d& normalised) const {
+  const Eigen::Matrix3d& k = calibration_.camera_matrix;
+  return Eigen::Vector2d(k(0, 0), k(1, 1)).asDiagonal() *
+         NormalisedDistortionJacobian(calibration_.distortion, normalised.x(), normalised.y());
+}
+
+bool CameraModel::ProjectWithJacobian(const Eigen::Vector3d& world, Eigen::Vector2d& pixel,
+                                      Eigen::Matrix<double, 2, 3>& jacobian) const {
+  const Eigen::Vector3d c = ToCamera(world);
+  if (!(c.z() > 0.0)) return false;
+  const Eigen::Vector2d n = c.head<2>() / c.z();  // (as Project, for the same bits)
+  if (!(n.squaredNorm() <= max_normalised_radius2_)) return false;
+  const double inverse_z = 1.0 / c.z();
+  pixel = Distort(n);
+  // d n / d c = [1/z 0 -a/z; 0 1/z -b/z], and d c / d world = R.
+  Eigen::Matrix<double, 2, 3> dn_dc;
+  dn_dc << inverse_z, 0.0, -n.x() * inverse_z, 0.0, inverse_z, -n.y() * inverse_z;
+  jacobian = DistortionJacobian(n) * dn_dc * calibration_.rotation;
+  return true;
 }
 
 Eigen::Vector3d CameraModel::Ray(const Eigen::Vector2d& pixel) const {

@@ -1,4 +1,5 @@
-ace_add_tests(perception SOURCES camera_model_test.cpp camera_placement_test.cpp cmaes_test.cpp
-              mask_packet_test.cpp
-              rig_coverage_test.cpp
-              DEPS ace_perception ace_test_fixtures opencv_core opencv_calib3d)
+ace_add_tests(perception SOURCES ball_candidates_test.cpp camera_model_test.cpp camera_placement_test.cpp cmaes_test.cpp
+              mask_blobs_test.cpp mask_packet_test.cpp
+              rig_coverage_test.cpp triangulator_test.cpp
+              DEPS ace_perception ace_test_fixtures opencv_core opencv_calib3d
+                   opencv_imgproc)

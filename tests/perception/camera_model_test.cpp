@@ -120,9 +120,41 @@ TEST(CameraModel, RaysGoThroughThePointsThatProjectToTheirPixels) {
     EXPECT_LT((ray - (p - camera.centre()).normalized()).norm(), 1e-12) << i;
   }
   EXPECT_LT((camera.ToCamera(camera.centre())).norm(), 1e-12);
+  // Far off the axis the polynomial folds back into the image (this lens maps normalised radius
+  // 2.4 to 0.14, near the image's middle): outside the checked range (1.0 here), no pixel.
+  const CameraCalibration& c = camera.calibration();
+  const Eigen::Vector3d far_off_axis =
+      c.rotation.transpose() * (Eigen::Vector3d(2.4, 0.0, 1.0) - c.translation);
+  EXPECT_FALSE(camera.Project(far_off_axis).has_value());
+  EXPECT_TRUE(camera.InImage(camera.Distort({2.4, 0.0})));
   // Behind the camera: no pixel.
   EXPECT_FALSE(camera.Project(camera.centre() - (Eigen::Vector3d(0.5, 0.2, 0.8) - camera.centre()))
                    .has_value());
+}
+
+TEST(CameraModel, ProjectionJacobianMatchesCentralDifferences) {
+  const CameraModel camera(Camera({5.0, -3.0, 3.0}, {0.5, 0.2, 0.8}));
+  core::Rng rng(6);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d p(rng.Uniform(-2.0, 2.0), rng.Uniform(-1.0, 1.0), rng.Uniform(0.8, 1.8));
+    Eigen::Vector2d pixel;
+    Eigen::Matrix<double, 2, 3> jacobian;
+    ASSERT_TRUE(camera.ProjectWithJacobian(p, pixel, jacobian));
+    EXPECT_EQ(pixel, *camera.Project(p));
+    // Central differences with a 1e-5 m step are exact to about 1e-6 px/m here (the third
+    // derivative of the projection over h^2), against entries of about 300 px/m.
+    const double h = 1e-5;
+    for (int axis = 0; axis < 3; ++axis) {
+      const Eigen::Vector3d dp = h * Eigen::Vector3d::Unit(axis);
+      const Eigen::Vector2d numeric = (*camera.Project(p + dp) - *camera.Project(p - dp)) / (2 * h);
+      EXPECT_LT((jacobian.col(axis) - numeric).norm(), 1e-4) << i << " axis " << axis;
+    }
+  }
+  Eigen::Vector2d pixel(1.0, 2.0);
+  Eigen::Matrix<double, 2, 3> jacobian = Eigen::Matrix<double, 2, 3>::Constant(7.0);
+  EXPECT_FALSE(camera.ProjectWithJacobian(
+      camera.centre() - (Eigen::Vector3d(0.5, 0.2, 0.8) - camera.centre()), pixel, jacobian));
+  EXPECT_EQ(pixel, Eigen::Vector2d(1.0, 2.0));
 }
 
 TEST(CameraModel, LookAtPointsTheAxisAtTheTargetWithTheImageUpright) {

@@ -16,6 +16,7 @@ int RunBenchmarks(const std::string& suite, const std::vector<std::string>& benc
   if (suite == "robot") args.push_back("--benchmark_filter=^BM_Robot");
   if (suite == "sim") args.push_back("--benchmark_filter=^BM_Sim");
   if (suite == "control") args.push_back("--benchmark_filter=^BM_(Qp|Control)");
+  if (suite == "perception") args.push_back("--benchmark_filter=^BM_Perception");
   args.insert(args.end(), benchmark_args.begin(), benchmark_args.end());
   std::vector<char*> argv;
   for (std::string& arg : args)

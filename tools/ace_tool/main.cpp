@@ -70,12 +70,12 @@ int main(int argc, char** argv) {
   config->add_subcommand("check", "load and validate, print nothing on success");
 
   CLI::App* bench = cli.add_subcommand(
-      "bench", "Google Benchmark suites: physics, mcap, robot, sim, control, all");
+      "bench", "Google Benchmark suites: physics, mcap, robot, sim, control, perception, all");
   std::string suite;
   std::vector<std::string> bench_args;
-  bench->add_option("suite", suite, "physics | mcap | robot | sim | control | all")
+  bench->add_option("suite", suite, "physics | mcap | robot | sim | control | perception | all")
       ->required()
-      ->check(CLI::IsMember({"physics", "mcap", "robot", "sim", "control", "all"}));
+      ->check(CLI::IsMember({"physics", "mcap", "robot", "sim", "control", "perception", "all"}));
   bench->add_option("benchmark_args", bench_args, "passed to Google Benchmark (after --)");
   bench->allow_extras();
 

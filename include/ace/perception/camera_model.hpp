@@ -51,13 +51,20 @@ class CameraModel {
 
   // A world point in the camera's frame.
   Eigen::Vector3d ToCamera(const Eigen::Vector3d& world) const;
-  // The pixel of a world point; none for a point not in front of the camera (z_c <= 0).
+  // The pixel of a world point; none for a point not in front of the camera (z_c <= 0) or
+  // outside the range where the distortion is checked to be one-to-one (a normalised radius of
+  // twice the image corners'): a polynomial distortion folds far points back into the image.
   std::optional<Eigen::Vector2d> Project(const Eigen::Vector3d& world) const;
   // Normalised coordinates to pixels through the distortion, and back: Undistort inverts
   // Distort by Newton's method on the two equations (to 1e-12 of the normalised coordinates
   // over the image, where the distortion is one-to-one).
   Eigen::Vector2d Distort(const Eigen::Vector2d& normalised) const;
   Eigen::Vector2d Undistort(const Eigen::Vector2d& pixel) const;
+  // d(pixel) / d(normalised) of Distort at normalised coordinates.
+  Eigen::Matrix2d DistortionJacobian(const Eigen::Vector2d& normalised) const;
+  // Project with d(pixel) / d(world point); false (outputs untouched) where Project has none.
+  bool ProjectWithJacobian(const Eigen::Vector3d& world, Eigen::Vector2d& pixel,
+                           Eigen::Matrix<double, 2, 3>& jacobian) const;
   // The unit direction, in the world, of the ray from the centre through a pixel.
   Eigen::Vector3d Ray(const Eigen::Vector2d& pixel) const;
   // Whether a pixel lies on the image: -0.5 <= u < width - 0.5, likewise v.
@@ -66,6 +73,7 @@ class CameraModel {
  private:
   CameraCalibration calibration_;
   Eigen::Vector3d centre_;
+  double max_normalised_radius2_ = 0.0;
 };
 
 // Reads a calibration file. Throws std::runtime_error naming the file, the key and what was
