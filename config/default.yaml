@@ -160,7 +160,7 @@ perception:
     pixel_size_um: 3.45    # the sensor's pixel pitch (1440 x 1080, 1/2.9") [um]
     image_width: 1440      # [px]
     image_height: 1080     # [px]
-    min_height: 1.5        # mounting height on a tower [m]
+    min_height: 1.5        # mounting height on a tower, above the floor [m]
     max_height: 4.0        # [m]
     views: 3               # cameras that must see every point of the volume
     ball_radius_px: 5.0    # the least projected ball radius [px]

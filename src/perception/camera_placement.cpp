@@ -9,6 +9,10 @@
 namespace ace::perception {
 namespace {
 
+// Mounting heights are above the floor; the world frame is at the table's surface, 0.76 m above
+// it (../shared/design.md).
+constexpr double kSurfaceAboveFloor = 0.76;
+
 using core::NumberRange;
 
 // Per camera: mounting height, aim point x, y, z, lens; each scaled to [0, 1].
@@ -38,7 +42,7 @@ std::vector<CameraCalibration> Decode(const PlacementConfig& c, const Eigen::Vec
     for (int j = 0; j < tower.cameras; ++j, ++k) {
       const auto v = x.segment<kVariablesPerCamera>(kVariablesPerCamera * k);
       const Eigen::Vector3d centre(tower.position.x(), tower.position.y(),
-                                   Scale(v(0), c.min_height, c.max_height));
+                                   Scale(v(0), c.min_height, c.max_height) - kSurfaceAboveFloor);
       Eigen::Vector3d aim;
       for (int a = 0; a < 3; ++a)
         aim(a) = Scale(v(1 + a), aim_lo(a), aim_hi(a));

@@ -10,7 +10,7 @@ namespace ace::perception {
 CoverageVolume CoverageVolume::OverTheTable(double spacing) {
   constexpr double kHalfLength = 2.74 / 2.0;
   constexpr double kHalfWidth = 1.525 / 2.0;
-  constexpr double kSurface = 0.76;
+  constexpr double kSurface = 0.0;  // (the world frame is at the surface, ../shared/design.md)
   constexpr double kBeyondEnds = 1.5;
   constexpr double kHeight = 1.0;
   CoverageVolume v;

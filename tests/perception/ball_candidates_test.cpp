@@ -47,7 +47,8 @@ TEST(BallOutline, MatchesTheExactOutlinesAreaWithAndWithoutDistortion) {
   for (int trial = 0; trial < 400; ++trial) {
     const CameraModel& plain = rig[trial % rig.size()];
     const CameraModel distorted = test::WithDistortion(plain);
-    const Eigen::Vector3d p(rng.Uniform(-2.9, 2.9), rng.Uniform(-0.8, 0.8), rng.Uniform(0.76, 1.8));
+    const Eigen::Vector3d p(rng.Uniform(-2.9, 2.9), rng.Uniform(-0.8, 0.8),
+                            rng.Uniform(0.02, 1.04));
     const auto pixel = plain.Project(p);
     if (!pixel || !plain.InImage(*pixel)) continue;
     for (const CameraModel* camera : {&plain, &distorted}) {

@@ -45,8 +45,9 @@ TEST(CameraPlacement, FindsAPlacementThatCoversTheVolume) {
     EXPECT_EQ(CheckCalibration(c), "");
     const Eigen::Vector3d centre = CameraModel(c).centre();
     EXPECT_NEAR(centre.head<2>().x(), config.towers[k].position.x(), 1e-12);
-    EXPECT_GE(centre.z(), config.min_height - 1e-12);
-    EXPECT_LE(centre.z(), config.max_height + 1e-12);
+    // Heights are above the floor, 0.76 m below the world's origin on the table's surface.
+    EXPECT_GE(centre.z() + 0.76, config.min_height - 1e-12);
+    EXPECT_LE(centre.z() + 0.76, config.max_height + 1e-12);
   }
   // Deterministic for a seed (two shorter runs: the comparison needs no full search).
   PlacementConfig brief = config;

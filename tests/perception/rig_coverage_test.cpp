@@ -30,8 +30,8 @@ TEST(RigCoverage, TheVolumeOverTheTable) {
   EXPECT_DOUBLE_EQ(v.lower.x(), -2.87);
   EXPECT_DOUBLE_EQ(v.upper.x(), 2.87);
   EXPECT_DOUBLE_EQ(v.lower.y(), -0.7625);
-  EXPECT_DOUBLE_EQ(v.lower.z(), 0.76);
-  EXPECT_DOUBLE_EQ(v.upper.z(), 1.76);
+  EXPECT_DOUBLE_EQ(v.lower.z(), 0.0);  // the table's surface
+  EXPECT_DOUBLE_EQ(v.upper.z(), 1.0);
   EXPECT_EQ(v.Counts(), Eigen::Vector3i(58, 16, 11));  // 5.74, 1.525, 1 m at 0.1 m, ends in
 }
 

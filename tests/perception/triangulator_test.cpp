@@ -16,7 +16,7 @@ namespace ace::perception {
 namespace {
 
 Eigen::Vector3d RandomPointInTheVolume(core::Rng& rng) {
-  return {rng.Uniform(-2.8, 2.8), rng.Uniform(-0.75, 0.75), rng.Uniform(0.8, 1.7)};
+  return {rng.Uniform(-2.8, 2.8), rng.Uniform(-0.75, 0.75), rng.Uniform(0.04, 0.94)};
 }
 
 // The views of the cameras that see p on their image, with pixel noise of `sigma`.
@@ -100,7 +100,7 @@ TEST(Triangulator, WrongDetectionsAreVotedOut) {
 TEST(Triangulator, WhatCannotBeTriangulatedIsRefusedWithItsReason) {
   const std::vector<CameraModel> rig = test::DefaultRig();
   core::Rng rng(9);
-  const Eigen::Vector3d p(0.3, 0.1, 1.2);
+  const Eigen::Vector3d p(0.3, 0.1, 0.45);
   std::vector<TriangulationView> views = ViewsOf(rig, p, 0.0, rng);
   ASSERT_GE(views.size(), 4u);
   TriangulatedPoint point;

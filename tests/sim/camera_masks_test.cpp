@@ -50,7 +50,8 @@ TEST(CameraMasks, AStillBallWithoutNoiseIsItsExactOutline) {
   std::vector<MaskRun> runs;
   int rendered = 0;
   for (int trial = 0; trial < 60; ++trial) {
-    const Eigen::Vector3d p(rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7), rng.Uniform(0.8, 1.7));
+    const Eigen::Vector3d p(rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7),
+                            rng.Uniform(0.04, 0.94));
     for (std::size_t k = 0; k < rig.size(); ++k) {
       const auto outline = perception::ProjectBallOutline(rig[k], p, kBallRadius);
       if (!outline || !rig[k].InImage(outline->pixel) || outline->pixel.x() < 50 ||
@@ -82,7 +83,7 @@ TEST(CameraMasks, TheBlurIsTheBallsPathDuringTheExposure) {
   params.exposure = 0.002;
   CameraMaskRenderer renderer(rig, params, 1);
   const perception::CameraModel& camera = rig[0];
-  const Eigen::Vector3d p(0.0, 0.0, 1.2);
+  const Eigen::Vector3d p(0.0, 0.0, 0.45);
   const auto outline = perception::ProjectBallOutline(camera, p, kBallRadius);
   ASSERT_TRUE(outline && camera.InImage(outline->pixel));
   // 10 m/s across the camera's view: 20 mm during 2 ms, along the image's x axis.
@@ -105,7 +106,7 @@ TEST(CameraMasks, OccludersInFrontHideTheBallAndThoseBehindDoNot) {
   const std::vector<perception::CameraModel> rig = test::DefaultRig();
   CameraMaskRenderer renderer(rig, Ideal(), 1);
   const perception::CameraModel& camera = rig[0];
-  const Eigen::Vector3d p(0.5, 0.2, 1.1);
+  const Eigen::Vector3d p(0.5, 0.2, 0.35);
   const Eigen::Vector3d towards = (camera.centre() - p).normalized();
   std::vector<MaskRun> runs;
   renderer.Render(0, p, Eigen::Vector3d::Zero(), kBallRadius, {}, runs);
@@ -207,7 +208,8 @@ TEST(CameraMasks, ThePerceptionChainFindsTheBallToMillimetres) {
   int seen = 0;
   constexpr int kTrials = 200;
   for (int trial = 0; trial < kTrials; ++trial) {
-    const Eigen::Vector3d p(rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7), rng.Uniform(0.8, 1.7));
+    const Eigen::Vector3d p(rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7),
+                            rng.Uniform(0.04, 0.94));
     const Eigen::Vector3d v(rng.Uniform(-15.0, 15.0), rng.Uniform(-3.0, 3.0),
                             rng.Uniform(-4.0, 4.0));
     std::vector<perception::TriangulationView> found;

@@ -50,7 +50,7 @@ std::vector<Frame> RenderFrames(const std::vector<CameraModel>& rig) {
   std::vector<MaskRun> runs;
   for (int i = 0; i < 64; ++i) {
     Frame f;
-    f.truth = {rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7), rng.Uniform(0.8, 1.7)};
+    f.truth = {rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7), rng.Uniform(0.04, 0.94)};
     f.predicted = f.truth + Eigen::Vector3d(0.003, -0.003, 0.002);
     const Eigen::Vector3d v(rng.Uniform(-15.0, 15.0), rng.Uniform(-3.0, 3.0),
                             rng.Uniform(-4.0, 4.0));
@@ -129,7 +129,8 @@ std::vector<std::vector<TriangulationView>> ViewSets(const std::vector<CameraMod
   ace::core::Rng rng(3);
   std::vector<std::vector<TriangulationView>> sets;
   for (int i = 0; i < 64; ++i) {
-    const Eigen::Vector3d p(rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7), rng.Uniform(0.8, 1.7));
+    const Eigen::Vector3d p(rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7),
+                            rng.Uniform(0.04, 0.94));
     std::vector<TriangulationView> views;
     for (const CameraModel& camera : rig) {
       const auto pixel = camera.Project(p);

@@ -29,7 +29,7 @@ struct PlacementConfig {
   double pixel_size_um = 3.45;
   int width = 1440;  // [px]
   int height = 1080;
-  double min_height = 1.0;  // mounting heights on a tower [m]
+  double min_height = 1.0;  // mounting heights on a tower, above the floor [m]
   double max_height = 4.0;
   CoverageRequirement need;
   double search_spacing = 0.2;  // the volume's grid during the search [m]

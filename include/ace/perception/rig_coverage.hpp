@@ -25,8 +25,8 @@ struct CoverageVolume {
   Eigen::Vector3d upper = Eigen::Vector3d::Zero();
   double spacing = 0.1;  // [m]
 
-  // The volume: over the table (2.74 x 1.525 m, surface at z = 0.76 m) up to 1 m high
-  // and 1.5 m beyond each end.
+  // The volume: over the table (2.74 x 1.525 m, its surface the world's z = 0) up to
+  // 1 m high and 1.5 m beyond each end.
   static CoverageVolume OverTheTable(double spacing = 0.1);
   // The grid's points per axis.
   Eigen::Vector3i Counts() const;
