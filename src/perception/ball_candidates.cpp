@@ -88,6 +88,12 @@ std::optional<std::size_t> SelectBallCandidate(std::span<const MaskBlob> blobs,
         continue;
       }
     }
+    if (expectation.width > 0 &&
+        (blob.min_column == 0 || blob.min_row == 0 || blob.max_column + 1 >= expectation.width ||
+         blob.max_row + 1 >= expectation.height)) {
+      if (counts) ++counts->at_image_edge;
+      continue;
+    }
     const double blob_radius = std::sqrt(blob.area / M_PI);
     const double radius = std::clamp(blob_radius, expectation.min_radius, expectation.max_radius);
     const BallShape shape = CheckBallShape(blob, radius, expectation.elongation, limits);

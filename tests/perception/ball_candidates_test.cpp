@@ -169,6 +169,15 @@ TEST(BallCandidates, TheNearestBallInTheGateOrWithoutPredictionTheLargest) {
   anywhere.max_radius = 12.0;
   EXPECT_EQ(SelectBallCandidate(blobs, anywhere, limits), 3u);
 
+  // A ball cut by the image's edge is refused when the image's size is given.
+  const std::vector<MaskBlob> at_edge = {DiscAt(8.0, 300.0, 8.0), DiscAt(600.0, 300.0, 8.0)};
+  BallExpectation sized = anywhere;
+  sized.width = 1440;
+  sized.height = 1080;
+  BallCandidateCounts edge_counts;
+  EXPECT_EQ(SelectBallCandidate(at_edge, sized, limits, &edge_counts), 1u);
+  EXPECT_EQ(edge_counts.at_image_edge, 1u);
+
   // Nothing passes: none.
   expectation.min_radius = expectation.max_radius = 20.0;
   EXPECT_FALSE(SelectBallCandidate(blobs, expectation, limits).has_value());

@@ -1,11 +1,12 @@
 // Benchmarks of the ball-triangulation pipeline on one core: one 9-camera frame from the masks'
-// datagrams to the 3D point (decode, connected components, shape check and choice,
-// triangulation), against issue 4's 100 us budget; and the triangulation's Gauss-Newton against
-// Ceres on the same views with the same analytic Jacobians, which is why the triangulator is
-// our own (docs/perception.md). Frames are rendered by the simulator's camera masks at the
-// default noise on the default rig, from a fixed seed.
+// datagrams to the tracked ball (decode, connected components, shape check and choice,
+// triangulation, the tracker's update), against issue 4's 100 us budget; and the triangulation's
+// Gauss-Newton against Ceres on the same views with the same analytic Jacobians, which is why the
+// triangulator is our own (docs/perception.md). Frames are rendered by the simulator's camera masks
+// at the default noise on the default rig, from a fixed seed.
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -15,8 +16,9 @@
 #include <ceres/ceres.h>
 
 #include "ace/core/random.hpp"
-#include "ace/perception/ball_candidates.hpp"
+#include "ace/perception/ball_pipeline.hpp"
 #include "ace/perception/camera_model.hpp"
+#include "ace/perception/frame_assembler.hpp"
 #include "ace/perception/mask_blobs.hpp"
 #include "ace/perception/mask_packet.hpp"
 #include "ace/perception/triangulator.hpp"
@@ -37,28 +39,34 @@ std::vector<CameraModel> DefaultRig() {
 }
 
 struct Frame {
+  double t = 0.0;  // the exposure's time [s]
   Eigen::Vector3d truth;
-  Eigen::Vector3d predicted;  // what the tracker would predict: 5 mm off
   std::vector<std::vector<std::vector<std::uint8_t>>> datagrams;  // per camera
 };
 
-// 64 frames of a ball flying through the volume at up to 15 m/s.
+// 64 frames at 200 Hz along a return from the human's side (8 m/s, topspin, a bounce on the
+// robot's half).
 std::vector<Frame> RenderFrames(const std::vector<CameraModel>& rig) {
   ace::sim::CameraMaskRenderer renderer(rig, ace::sim::CameraMaskParams{}, 1);
-  ace::core::Rng rng(2);
+  const ace::physics::BallPredictor predictor{ace::physics::PhysicsParams{}};
+  ace::physics::BallState start;
+  start.p = {1.6, 0.2, 0.3};
+  start.v = {-8.0, -0.3, 1.2};
+  start.w = {0.0, -150.0, 0.0};
+  ace::physics::Trajectory flight;
+  predictor.Predict(start, 0.0, 0.32, 0.005, flight);
   std::vector<Frame> frames;
   std::vector<MaskRun> runs;
-  for (int i = 0; i < 64; ++i) {
+  for (std::size_t i = 0; i < flight.samples.size() && frames.size() < 64; ++i) {
+    const ace::physics::TrajectorySample& sample = flight.samples[i];
     Frame f;
-    f.truth = {rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7), rng.Uniform(0.04, 0.94)};
-    f.predicted = f.truth + Eigen::Vector3d(0.003, -0.003, 0.002);
-    const Eigen::Vector3d v(rng.Uniform(-15.0, 15.0), rng.Uniform(-3.0, 3.0),
-                            rng.Uniform(-4.0, 4.0));
+    f.t = sample.t;
+    f.truth = sample.state.p;
     for (std::size_t k = 0; k < rig.size(); ++k) {
-      renderer.Render(k, f.truth, v, kBallRadius, {}, runs);
+      renderer.Render(k, sample.state.p, sample.state.v, kBallRadius, {}, runs);
       MaskHeader header;
       header.camera_id = static_cast<std::uint16_t>(rig[k].calibration().id);
-      header.trigger_index = static_cast<std::uint64_t>(i);
+      header.trigger_index = i;
       header.width = static_cast<std::uint16_t>(rig[k].calibration().width);
       header.height = static_cast<std::uint16_t>(rig[k].calibration().height);
       f.datagrams.push_back(EncodeMask(header, runs));
@@ -75,52 +83,63 @@ void Percentiles(benchmark::State& state, std::vector<double>& micros) {
   state.counters["p99_us"] = micros[micros.size() * 99 / 100];
 }
 
+// One frame as the perception thread will run it: its 9 cameras' datagrams through the frame
+// assembler (decoding, reassembly) and the ball pipeline (blobs, the choice against the
+// tracker's predicted outline, triangulation, the tracker's update). The 64 frames are replayed
+// with the trigger and the time running on, so at every wrap the ball jumps back: the gate finds
+// nothing, the search goes over the whole images, and the tracker restarts.
 void BM_PerceptionFrame(benchmark::State& state) {
   const std::vector<CameraModel> rig = DefaultRig();
-  const std::vector<Frame> frames = RenderFrames(rig);
-  MaskBlobExtractor extractor(4096);
-  std::vector<MaskRun> runs(4096);
-  std::vector<TriangulationView> views(rig.size());
+  std::vector<Frame> frames = RenderFrames(rig);
+  FrameAssemblerSettings assembly;
+  for (const CameraModel& camera : rig)
+    assembly.camera_ids.push_back(static_cast<std::uint16_t>(camera.calibration().id));
+  FrameAssembler assembler(assembly);
+  BallPipeline pipeline(rig, ace::physics::PhysicsParams{}, BallPipelineSettings{});
+  pipeline.tracker().SetSpin({0.0, -150.0, 0.0});
   std::vector<double> micros;
   micros.reserve(200000);
-  std::size_t frame_index = 0;
-  int failures = 0;
+  std::uint64_t trigger = 0;
   double views_used = 0.0;
+  double squared_error = 0.0;
+  double points = 0.0;
   for (auto _ : state) {
-    const Frame& frame = frames[frame_index++ % frames.size()];
-    const auto begin = std::chrono::steady_clock::now();
-    std::size_t view_count = 0;
-    for (std::size_t k = 0; k < rig.size(); ++k) {
-      std::size_t run_count = 0;
-      for (const auto& datagram : frame.datagrams[k]) {
-        MaskFragment fragment;
-        if (DecodeMaskFragment(datagram, fragment) != MaskPacketError::kNone) continue;
-        for (std::uint32_t i = 0; i < fragment.run_count && run_count < runs.size(); ++i)
-          runs[run_count++] = fragment.Run(i);
+    Frame& frame = frames[trigger % frames.size()];
+    ++trigger;
+    for (auto& camera : frame.datagrams) {
+      for (auto& datagram : camera) {
+        for (int b = 0; b < 8; ++b)  // the trigger index, little-endian at offset 8
+          datagram[8 + b] = static_cast<std::uint8_t>(trigger >> (8 * b));
       }
-      const auto blobs = extractor.Extract(std::span(runs.data(), run_count));
-      const auto outline = ProjectBallOutline(rig[k], frame.predicted, kBallRadius);
-      if (!outline) continue;
-      const auto chosen =
-          SelectBallCandidate(blobs, ExpectationFromOutline(*outline, 30.0), BallShapeLimits{});
-      if (!chosen) continue;
-      views[view_count++] = {&rig[k], {blobs[*chosen].u, blobs[*chosen].v}, 0.3};
     }
-    TriangulatedPoint point;
-    const TriangulationStatus status =
-        Triangulate(std::span(views.data(), view_count), TriangulatorSettings{}, point);
-    benchmark::DoNotOptimize(point);
+    const double t = static_cast<double>(trigger) * 0.005;
+    const auto begin = std::chrono::steady_clock::now();
+    for (const auto& camera : frame.datagrams) {
+      for (const auto& datagram : camera)
+        assembler.Push(datagram, 0);
+    }
+    const auto assembled = assembler.Pop(0);
+    const BallFrameResult* result = assembled ? &pipeline.Process(*assembled, t) : nullptr;
+    benchmark::DoNotOptimize(result);
     const auto end = std::chrono::steady_clock::now();
     if (micros.size() < micros.capacity()) {
       micros.push_back(std::chrono::duration<double, std::micro>(end - begin).count());
     }
-    failures += status != TriangulationStatus::kOk;
-    views_used += static_cast<double>(view_count);
+    if (result && result->status == TriangulationStatus::kOk) {
+      squared_error += (result->point.p - frame.truth).squaredNorm();
+      points += 1.0;
+      views_used += static_cast<double>(result->views);
+    }
   }
   Percentiles(state, micros);
   const auto n = static_cast<double>(state.iterations());
-  state.counters["views"] = views_used / n;
-  state.counters["failures"] = failures;
+  state.counters["views"] = views_used / std::max(points, 1.0);
+  state.counters["failures"] = n - points;
+  state.counters["rms_mm"] = 1e3 * std::sqrt(squared_error / std::max(points, 1.0));
+  state.counters["acquisitions"] = static_cast<double>(pipeline.counts().acquisitions);
+  state.counters["restarts"] =
+      static_cast<double>(pipeline.tracker().count(TrackUpdate::kRestarted) +
+                          pipeline.tracker().count(TrackUpdate::kStarted));
 }
 BENCHMARK(BM_PerceptionFrame);
 

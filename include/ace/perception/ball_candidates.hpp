@@ -61,6 +61,10 @@ struct BallExpectation {
   double min_radius = 0.0;               // [px]
   double max_radius = 0.0;
   double elongation = 1.0;  // expected major / minor
+  // The image's size: when set, a blob touching its edge is refused (the edge cuts the ball,
+  // and the cut blob's centroid is off the ball's centre by up to half its radius).
+  int width = 0;
+  int height = 0;
 };
 BallExpectation ExpectationFromOutline(const BallOutline& outline, double gate);
 
@@ -68,11 +72,12 @@ BallExpectation ExpectationFromOutline(const BallOutline& outline, double gate);
 struct BallCandidateCounts {
   std::size_t by_shape[kBallShapeCount] = {};
   std::size_t outside_gate = 0;
+  std::size_t at_image_edge = 0;
 };
 
-// The blob that is the ball: among the blobs inside the gate whose shape passes (against the
-// nearest radius of the expected range), the nearest to the predicted pixel, or without a
-// prediction the largest. None when no blob passes.
+// The blob that is the ball: among the blobs inside the gate, off the image's edge, whose shape
+// passes (against the nearest radius of the expected range), the nearest to the predicted
+// pixel, or without a prediction the largest. None when no blob passes.
 std::optional<std::size_t> SelectBallCandidate(std::span<const MaskBlob> blobs,
                                                const BallExpectation& expectation,
                                                const BallShapeLimits& limits,

@@ -19,7 +19,7 @@ namespace ace::perception {
 struct BallTrackerSettings {
   // White-noise acceleration spectral density per axis, for what the flight model misses
   // (air, a spin estimate's error) [m^2/s^3].
-  double acceleration_noise = 0.5;
+  double acceleration_noise = 0.05;
   // Added to the velocity's variance per axis at a table bounce the prediction crosses (the
   // contact model's own error) [m/s].
   double bounce_velocity_noise = 0.05;
@@ -58,12 +58,19 @@ struct TrackedBall {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // of (p, v)
 };
 
+// Not thread-safe (its predictions share a work buffer): one per perception thread. Update and
+// StateAt do not allocate.
 class BallTracker {
  public:
   BallTracker(const physics::PhysicsParams& physics, const BallTrackerSettings& settings);
 
   // A triangulated position at time t [s] with its covariance [m^2].
   TrackUpdate Update(double t, const Eigen::Vector3d& p, const Eigen::Matrix3d& covariance);
+
+  // Moves the track itself to time t by prediction (as Update would before its correction, so
+  // that an Update at the same t does not predict again); false, leaving the track, without a
+  // track, for t before the track's time, or if the flight ends before t.
+  bool PredictTo(double t);
 
   // The spin the process model uses from now on (the spin estimate; zero until one is given).
   void SetSpin(const Eigen::Vector3d& w) { spin_ = w; }
@@ -82,8 +89,10 @@ class BallTracker {
 
  private:
   void Start(double t, const Eigen::Vector3d& p, const Eigen::Matrix3d& r);
-  // Predicts the track to t; false if the flight ended first.
-  bool Predict(double t);
+  // The state at t >= from.t predicted from `from` (to may be from); false if the flight ended
+  // first.
+  bool Propagate(const TrackedBall& from, double t, TrackedBall& to) const;
+  physics::BallState Lifted(const Eigen::Vector3d& p, const Eigen::Vector3d& v) const;
 
   physics::BallPredictor predictor_;
   BallTrackerSettings settings_;
@@ -93,7 +102,7 @@ class BallTracker {
   double last_measurement_t_ = 0.0;
   int refused_in_a_row_ = 0;
   std::uint64_t counts_[kTrackUpdateCount] = {};
-  std::vector<physics::ContactEvent> events_;  // reserved once
+  mutable std::vector<physics::ContactEvent> events_;  // reserved once
 };
 
 }  // namespace ace::perception
