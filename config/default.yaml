@@ -77,6 +77,16 @@ sim:
       axis_noise_std: 0.05     # precision: per sample, on the axis [rad]
       magnitude_bias_std: 4.0  # accuracy: resampled at every contact, on |w| [rad/s]
       axis_bias_std: 0.03      # accuracy: resampled at every contact, on the axis [rad]
+  cameras:                     # the simulated camera rig's detection masks (docs/perception.md, rendered masks)
+    calibration: calibration   # directory of cam*.yaml files, relative to the working directory
+    period: 0.005              # between triggers (200 Hz), a multiple of the command period [s]
+    latency: 0.003             # exposure mid-point to the datagrams' arrival (readout, FPGA, network) [s]
+    max_datagram: 1472         # UDP payload of one mask datagram [bytes]
+    exposure: 0.0002           # the ball is swept over this during a frame [s]
+    edge_noise: 0.3            # segmentation threshold jitter across the ball's outline, per pixel [px]
+    false_blobs: 0.1           # false detections per camera and frame (Poisson) [-]
+    false_blob_min_radius: 1.0 # their mean radius, uniform in [min, max] [px]
+    false_blob_max_radius: 6.0 # [px]
   shots:                       # opening shots of the episodes (docs/shots.md)
     serve_fraction: 0.3        # probability that an episode opens with a serve [-]
     human_fraction: 0.5        # probability of sampling the human dataset, else the synthetic one [-]
@@ -147,6 +157,18 @@ demo:
     max_strikes: 12        # the rally stops after this many strokes
 
 perception:
+  calibration: calibration # the rig's cam*.yaml the pipeline uses, relative to the working directory
+  pipeline:                # the ball's triangulation and tracking (docs/perception.md)
+    deadline: 0.001        # a frame waits at most this for its cameras after its first datagram [s]
+    gate: 30.0             # the ball is looked for this near its predicted centre [px]
+    pixel_sigma: 0.3       # a detected centre's standard deviation per axis [px]
+    acquisition_min_radius: 2.0   # without a prediction, balls of this radius .. [px]
+    acquisition_max_radius: 60.0  # .. to this [px]
+    inlier_threshold: 2.0  # a view agrees with a point that reprojects within this [px]
+    acceleration_noise: 0.05      # the tracker's white-noise acceleration density [m^2/s^3]
+    bounce_velocity_noise: 0.05   # added per velocity component at a bounce [m/s]
+    measurement_floor: 0.0003     # added to a point's standard deviation per axis [m]
+    lost_after: 0.1        # a track without a point for this long is lost [s]
   placement:               # ace-tool calib place: where to mount the cameras (docs/perception.md)
     towers:                # on the floor around the 14 x 7 m playing area; x [m], y [m], cameras on it
       robot_left:  {x: -7.0, y: 3.5, cameras: 1}

@@ -29,7 +29,8 @@ endif()
 add_library(ace_tool_commands STATIC ace_tool/json_input.cpp ace_tool/physics_command.cpp
             ace_tool/message_json.cpp ace_tool/log_command.cpp ace_tool/demo_command.cpp
             ace_tool/sim_command.cpp ace_tool/qp_command.cpp
-            ace_tool/plan_command.cpp ace_tool/calib_command.cpp)
+            ace_tool/plan_command.cpp ace_tool/calib_command.cpp
+            ace_tool/perception_command.cpp)
 target_include_directories(ace_tool_commands PUBLIC ace_tool)
 target_link_libraries(ace_tool_commands PUBLIC ace_app ace_control nlohmann_json::nlohmann_json
                       PRIVATE ace_build_flags)

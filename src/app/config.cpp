@@ -63,9 +63,11 @@ AceConfig ParseAceConfig(const core::ConfigDocument& document) {
   config.sim = sim::ParseSensorModelsConfig(sim);
   config.shots = sim::ParseShotSamplingConfig(sim.Child("shots"));
   config.world = sim::ParseSimConfig(sim, config.sim);
+  config.cameras = sim::ParseCameraMasksConfig(sim.Child("cameras"));
   sim.ExpectNoOtherKeys();
   const core::ConfigNode perception = root.Child("perception");
   config.placement = perception::ParsePlacementConfig(perception.Child("placement"));
+  config.perception = perception::ParsePerceptionConfig(perception);
   perception.ExpectNoOtherKeys();
   config.log = ParseLogOptions(root.Child("log"));
   config.demo = ParseDemoConfig(root.Child("demo"));

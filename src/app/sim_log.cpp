@@ -9,11 +9,81 @@
 #include <TruthRobot.h>
 #include <Eigen/Geometry>
 
+#include <cmath>
+
 #include "ace/app/ball_log.hpp"
 #include "ace/msgs/cdr.hpp"
 #include "log_channels.hpp"
 
 namespace ace::app {
+
+std::string CameraMaskTopic(int camera_id) {
+  return "/camera/" + std::to_string(camera_id) + "/mask";
+}
+
+void SimLogWriter::EnableCameraMasks(std::vector<perception::CameraModel> rig,
+                                     const sim::CameraMasksConfig& config, double command_period,
+                                     double ball_radius, double racket_radius, std::uint64_t seed) {
+  const double ratio = config.period / command_period;
+  const auto periods = static_cast<std::int64_t>(std::llround(ratio));
+  if (periods < 1 || std::abs(ratio - static_cast<double>(periods)) > 1e-9 * ratio) {
+    throw core::ConfigError("sim.cameras.period: expected a multiple of the command period (" +
+                            std::to_string(command_period) + " s)");
+  }
+  CameraMasks m;
+  m.config = config;
+  m.periods_per_trigger = periods;
+  m.command_period = command_period;
+  m.racket_radius = racket_radius;
+  m.ball_radius = ball_radius;
+  for (const perception::CameraModel& camera : rig) {
+    m.channels.push_back(
+        writer_.AddChannel(0, CameraMaskTopic(camera.calibration().id), kCameraMaskEncoding));
+  }
+  m.renderer = std::make_unique<sim::CameraMaskRenderer>(std::move(rig), config.masks, seed);
+  masks_ = std::move(m);
+}
+
+void SimLogWriter::RecordMasks(double t, const physics::BallState& ball,
+                               const sim::RobotState& robot) {
+  // Triggers on the cameras' grid of the simulator's clock: t = k T, counted from 0.
+  const std::int64_t step = std::llround(t / masks_->command_period);
+  if (step % masks_->periods_per_trigger != 0) return;
+  const auto trigger = static_cast<std::uint64_t>(step / masks_->periods_per_trigger);
+  sim::RacketDisc racket;
+  racket.centre = robot.racket.translation();
+  racket.normal = robot.racket.linear().col(2);
+  racket.radius = masks_->racket_radius;
+  sim::CameraOccluders occluders;
+  occluders.discs = std::span(&racket, 1);
+  const std::int64_t exposure = ToNanoseconds(t);
+  const std::int64_t arrival = ToNanoseconds(t + masks_->config.latency);
+  const auto& cameras = masks_->renderer->cameras();
+  for (std::size_t k = 0; k < cameras.size(); ++k) {
+    masks_->renderer->Render(k, ball.p, ball.v, masks_->ball_radius, occluders, masks_->runs);
+    perception::MaskHeader header;
+    const perception::CameraCalibration& c = cameras[k].calibration();
+    header.camera_id = static_cast<std::uint16_t>(c.id);
+    header.trigger_index = trigger;
+    header.exposure_ns = exposure;
+    header.width = static_cast<std::uint16_t>(c.width);
+    header.height = static_cast<std::uint16_t>(c.height);
+    for (auto& datagram :
+         perception::EncodeMask(header, masks_->runs, masks_->config.max_datagram)) {
+      masks_->pending.push_back(
+          {LogTime(arrival), LogTime(exposure), masks_->channels[k], std::move(datagram)});
+    }
+  }
+}
+
+void SimLogWriter::FlushMasks(std::optional<std::uint64_t> log_time) {
+  if (!masks_) return;
+  while (!masks_->pending.empty() && (!log_time || masks_->pending.front().arrival <= *log_time)) {
+    const CameraMasks::Pending& p = masks_->pending.front();
+    writer_.Write(p.channel, p.arrival, p.exposure, std::as_bytes(std::span(p.datagram)));
+    masks_->pending.pop_front();
+  }
+}
 
 SimLogWriter::SimLogWriter(const std::filesystem::path& path, const io::McapWriterOptions& options,
                            std::string_view config_yaml)
@@ -48,6 +118,7 @@ void SimLogWriter::OnEpisodeStart(std::uint32_t episode, double t,
 void SimLogWriter::OnTruth(std::uint32_t episode, double t, const physics::BallState& ball,
                            bool in_flight, const sim::RobotState& robot) {
   const std::int64_t stamp = ToNanoseconds(t);
+  FlushMasks(LogTime(stamp));  // (so that the log stays in log-time order)
   msgs::TruthBall b;
   b.stamp_ns(stamp);
   b.episode(episode);
@@ -68,9 +139,11 @@ void SimLogWriter::OnTruth(std::uint32_t episode, double t, const physics::BallS
   r.racket_q({q.w(), q.x(), q.y(), q.z()});
   msgs::EncodeCdr(r, buffer_);
   writer_.Write(robot_channel_, LogTime(stamp), LogTime(stamp), buffer_);
+  if (masks_) RecordMasks(t, ball, robot);
 }
 
 void SimLogWriter::OnContact(std::uint32_t episode, const physics::ContactEvent& contact) {
+  FlushMasks(LogTime(ToNanoseconds(contact.t)));
   msgs::TruthEvent msg;
   msg.stamp_ns(ToNanoseconds(contact.t));
   msg.episode(episode);
@@ -86,6 +159,7 @@ void SimLogWriter::OnContact(std::uint32_t episode, const physics::ContactEvent&
 }
 
 void SimLogWriter::OnEpisodeEnd(const sim::EpisodeResult& result) {
+  FlushMasks(LogTime(ToNanoseconds(result.t_end)));
   msgs::TruthEvent msg;
   msg.stamp_ns(ToNanoseconds(result.t_end));
   msg.episode(result.index);
@@ -105,6 +179,7 @@ void SimLogWriter::OnEpisodeEnd(const sim::EpisodeResult& result) {
 }
 
 void SimLogWriter::OnBallPosition(std::uint32_t episode, const sim::BallPositionMeasurement& m) {
+  FlushMasks(LogTime(ToNanoseconds(m.arrival_time)));
   msgs::BallPositionMeasurement msg;
   msg.capture_ns(ToNanoseconds(m.capture_time));
   msg.arrival_ns(ToNanoseconds(m.arrival_time));
@@ -115,6 +190,7 @@ void SimLogWriter::OnBallPosition(std::uint32_t episode, const sim::BallPosition
 }
 
 void SimLogWriter::OnSpin(std::uint32_t episode, const sim::SpinMeasurement& m) {
+  FlushMasks(LogTime(ToNanoseconds(m.arrival_time)));
   msgs::SpinMeasurement msg;
   msg.capture_ns(ToNanoseconds(m.capture_time));
   msg.arrival_ns(ToNanoseconds(m.arrival_time));

@@ -4,7 +4,7 @@
 find_package(fastrtps REQUIRED)
 
 set(ace_msgs_idl BallState BallContact TruthBall TruthRobot TruthEvent BallPositionMeasurement
-                  SpinMeasurement)
+                  SpinMeasurement TriangulatedBall TrackedBall FrameTiming)
 set(gen_dir ${CMAKE_BINARY_DIR}/generated/ace/msgs)
 file(MAKE_DIRECTORY ${gen_dir})
 

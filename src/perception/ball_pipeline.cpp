@@ -2,9 +2,40 @@
 #include "ace/perception/ball_pipeline.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace ace::perception {
+
+PerceptionConfig ParsePerceptionConfig(const core::ConfigNode& perception) {
+  using core::NumberRange;
+  PerceptionConfig c;
+  c.calibration = perception.String("calibration");
+  const core::ConfigNode p = perception.Child("pipeline");
+  c.deadline_ns = static_cast<std::int64_t>(
+      std::llround(1e9 * p.Number("deadline", NumberRange::Positive(1.0), "s")));
+  BallPipelineSettings& s = c.pipeline;
+  s.gate = p.Number("gate", NumberRange::Positive(1000.0), "px");
+  s.pixel_sigma = p.Number("pixel_sigma", NumberRange::Positive(100.0), "px");
+  s.acquisition_min_radius =
+      p.Number("acquisition_min_radius", NumberRange::Positive(1000.0), "px");
+  s.acquisition_max_radius =
+      p.Number("acquisition_max_radius", NumberRange::Positive(1000.0), "px");
+  if (s.acquisition_min_radius > s.acquisition_max_radius) {
+    throw core::ConfigError(p.path() +
+                            ".acquisition_min_radius: expected at most acquisition_max_radius");
+  }
+  s.triangulator.inlier_threshold =
+      p.Number("inlier_threshold", NumberRange::Positive(1000.0), "px");
+  s.tracker.acceleration_noise =
+      p.Number("acceleration_noise", NumberRange::NonNegative(1e4), "m^2/s^3");
+  s.tracker.bounce_velocity_noise =
+      p.Number("bounce_velocity_noise", NumberRange::NonNegative(100.0), "m/s");
+  s.tracker.measurement_floor = p.Number("measurement_floor", NumberRange::NonNegative(1.0), "m");
+  s.tracker.lost_after = p.Number("lost_after", NumberRange::Positive(10.0), "s");
+  p.ExpectNoOtherKeys();
+  return c;
+}
 
 BallPipeline::BallPipeline(std::vector<CameraModel> cameras, const physics::PhysicsParams& physics,
                            const BallPipelineSettings& settings)

@@ -64,6 +64,7 @@ void BallTracker::Start(double t, const Eigen::Vector3d& p, const Eigen::Matrix3
       settings_.initial_velocity_std * settings_.initial_velocity_std);
   last_measurement_t_ = t;
   refused_in_a_row_ = 0;
+  track_length_ = 1;
 }
 
 physics::BallState BallTracker::Lifted(const Eigen::Vector3d& p, const Eigen::Vector3d& v) const {
@@ -173,6 +174,7 @@ TrackUpdate BallTracker::Update(double t, const Eigen::Vector3d& p,
   state_.covariance = i_kh * state_.covariance * i_kh.transpose() + k * r * k.transpose();
   last_measurement_t_ = t;
   refused_in_a_row_ = 0;
+  ++track_length_;
   return count(TrackUpdate::kUpdated);
 }
 

@@ -1,6 +1,7 @@
 // The camera model and its calibration files; the model's equations are in the header.
 #include "ace/perception/camera_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -287,6 +288,32 @@ CameraCalibration ReadCalibration(const std::filesystem::path& path) {
   const std::string why = CheckCalibration(c);
   if (!why.empty()) throw std::runtime_error(path.string() + ": " + why);
   return c;
+}
+
+std::vector<CameraCalibration> ReadRigCalibrations(const std::filesystem::path& directory) {
+  std::vector<std::filesystem::path> files;
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(directory, error)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_regular_file() && name.rfind("cam", 0) == 0 &&
+        entry.path().extension() == ".yaml") {
+      files.push_back(entry.path());
+    }
+  }
+  if (error) throw std::runtime_error(directory.string() + ": cannot be read: " + error.message());
+  if (files.empty())
+    throw std::runtime_error(directory.string() + ": no cam*.yaml calibration files");
+  std::vector<CameraCalibration> rig;
+  for (const auto& file : files)
+    rig.push_back(ReadCalibration(file));
+  std::sort(rig.begin(), rig.end(), [](const auto& a, const auto& b) { return a.id < b.id; });
+  for (std::size_t i = 1; i < rig.size(); ++i) {
+    if (rig[i].id == rig[i - 1].id) {
+      throw std::runtime_error(directory.string() + ": cameras " + rig[i - 1].name + " and " +
+                               rig[i].name + " share camera_id " + std::to_string(rig[i].id));
+    }
+  }
+  return rig;
 }
 
 void WriteCalibration(const std::filesystem::path& path, const CameraCalibration& c) {

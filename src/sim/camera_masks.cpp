@@ -110,6 +110,31 @@ int Poisson(core::Rng& rng, double mean) {
 
 }  // namespace
 
+CameraMasksConfig ParseCameraMasksConfig(const core::ConfigNode& cameras) {
+  using core::NumberRange;
+  CameraMasksConfig c;
+  c.calibration = cameras.String("calibration");
+  c.period = cameras.Number("period", NumberRange::Positive(1.0), "s");
+  c.latency = cameras.Number("latency", NumberRange::NonNegative(1.0), "s");
+  c.max_datagram = static_cast<std::size_t>(cameras.Integer(
+      "max_datagram",
+      static_cast<std::int64_t>(perception::kMaskHeaderBytes + perception::kMaskRunBytes), 65507));
+  CameraMaskParams& m = c.masks;
+  m.exposure = cameras.Number("exposure", NumberRange::NonNegative(0.1), "s");
+  m.edge_noise = cameras.Number("edge_noise", NumberRange::NonNegative(10.0), "px");
+  m.false_blobs = cameras.Number("false_blobs", NumberRange::NonNegative(100.0));
+  m.false_blob_min_radius =
+      cameras.Number("false_blob_min_radius", NumberRange::NonNegative(100.0), "px");
+  m.false_blob_max_radius =
+      cameras.Number("false_blob_max_radius", NumberRange::NonNegative(100.0), "px");
+  if (m.false_blob_min_radius > m.false_blob_max_radius) {
+    throw core::ConfigError(cameras.path() +
+                            ".false_blob_min_radius: expected at most false_blob_max_radius");
+  }
+  cameras.ExpectNoOtherKeys();
+  return c;
+}
+
 void NormaliseRuns(std::vector<MaskRun>& runs) {
   std::sort(runs.begin(), runs.end(), [](const MaskRun& a, const MaskRun& b) {
     return a.row != b.row ? a.row < b.row : a.column < b.column;

@@ -14,6 +14,7 @@
 #include "demo_command.hpp"
 #include "json_input.hpp"
 #include "log_command.hpp"
+#include "perception_command.hpp"
 #include "physics_command.hpp"
 #include "plan_command.hpp"
 #include "qp_command.hpp"
@@ -97,6 +98,10 @@ int main(int argc, char** argv) {
   run->add_option("--out", run_out, "MCAP log to write")->required();
   run->add_option("--robot", run_robot, "hold: stay in the ready pose; scripted: swing")
       ->check(CLI::IsMember({"hold", "scripted"}));
+  std::vector<std::string> run_render;
+  run->add_option("--render", run_render,
+                  "sensors to render and record: cameras (the mask datagrams, /camera/<id>/mask)")
+      ->check(CLI::IsMember({"cameras"}));
   CLI::App* stats = sim->add_subcommand("stats", "outcomes and sensor statistics of a sim log");
   std::string stats_file;
   stats->add_option("file", stats_file, "MCAP log written by sim run")->required();
@@ -117,6 +122,34 @@ int main(int argc, char** argv) {
   double plan_margin = 0.005;
   plan->add_option("--margin", plan_margin, "clearance the plan and its reset must keep [m]")
       ->check(CLI::Range(0.0, 1.0));
+
+  CLI::App* replay = cli.add_subcommand("replay", "run a pipeline on a recorded log");
+  replay->require_subcommand(1);
+  CLI::App* replay_perception = replay->add_subcommand(
+      "perception", "camera masks -> /perception/ball_3d, /perception/ball_state");
+  std::string replay_in, replay_out;
+  replay_perception->add_option("--log", replay_in, "MCAP log with /camera/<id>/mask")->required();
+  replay_perception->add_option("--out", replay_out, "MCAP log to write")->required();
+  std::vector<int> replay_drop;
+  replay_perception
+      ->add_option("--drop-cameras", replay_drop,
+                   "camera ids whose masks are left out (failed cameras)")
+      ->delimiter(',');
+  CLI::App* eval = cli.add_subcommand("eval", "measure a replay against the truth");
+  eval->require_subcommand(1);
+  CLI::App* eval_perception = eval->add_subcommand(
+      "perception", "3D and velocity errors, detection rate, processing time per frame");
+  std::string eval_file;
+  double eval_plane_x = -1.5;
+  double eval_band = 0.1;
+  eval_perception->add_option("file", eval_file, "MCAP log written by replay perception")
+      ->required();
+  eval_perception->add_option("--plane-x", eval_plane_x, "the robot's hitting plane x [m]");
+  eval_perception->add_option("--band", eval_band, "states within this of the plane [m]")
+      ->check(CLI::PositiveNumber);
+  std::uint32_t eval_converged = 10;
+  eval_perception->add_option("--converged", eval_converged,
+                              "tracked states count from this many points into a track");
 
   CLI::App* calib = cli.add_subcommand("calib", "camera rig calibration");
   calib->require_subcommand(1);
@@ -148,6 +181,11 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*info) return tool::RunLogInfo(log_file, std::cout);
+    if (*replay_perception)
+      return tool::RunReplayPerception(resolved, replay_in, replay_out,
+                                       {replay_drop.begin(), replay_drop.end()}, std::cout);
+    if (*eval_perception)
+      return tool::RunEvalPerception(eval_file, eval_plane_x, eval_band, eval_converged, std::cout);
     if (*cat) return tool::RunLogCat(log_file, topic, std::cout);
     if (*config) {
       if (*dump) std::cout << document.Dump() << '\n';
@@ -167,7 +205,8 @@ int main(int argc, char** argv) {
     if (*qp_bench) return tool::RunQpBench(qp_file, qp_repeat, std::cout);
     if (*plan) return tool::RunPlan(resolved, plan_margin, std::cin, std::cout);
     if (*place) return tool::RunCalibPlace(resolved.placement, place_out, std::cout);
-    if (*run) return tool::RunSimRun(resolved, run_shots, run_robot, run_out, std::cout);
+    if (*run)
+      return tool::RunSimRun(resolved, run_shots, run_robot, run_out, run_render, std::cout);
     if (*stats) return tool::RunSimStats(stats_file, std::cout);
     if (*demo) {
       return tool::RunDemo(

@@ -4,7 +4,10 @@
 #include <BallContact.h>
 #include <BallPositionMeasurement.h>
 #include <BallState.h>
+#include <FrameTiming.h>
 #include <SpinMeasurement.h>
+#include <TrackedBall.h>
+#include <TriangulatedBall.h>
 #include <TruthBall.h>
 #include <TruthEvent.h>
 #include <TruthRobot.h>
@@ -107,6 +110,33 @@ nlohmann::json ToJson(const msgs::SpinMeasurement& m) {
           {"w", m.w()}};
 }
 
+nlohmann::json ToJson(const msgs::TriangulatedBall& m) {
+  return {{"stamp_ns", m.stamp_ns()},
+          {"trigger_index", m.trigger_index()},
+          {"p", m.p()},
+          {"covariance", m.covariance()},
+          {"views", m.views()},
+          {"inliers", m.inliers()},
+          {"rms_px", m.rms_px()},
+          {"acquisition", m.acquisition()}};
+}
+
+nlohmann::json ToJson(const msgs::TrackedBall& m) {
+  return {{"stamp_ns", m.stamp_ns()},
+          {"trigger_index", m.trigger_index()},
+          {"update", m.update()},
+          {"track_length", m.track_length()},
+          {"p", m.p()},
+          {"v", m.v()},
+          {"covariance", m.covariance()}};
+}
+
+nlohmann::json ToJson(const msgs::FrameTiming& m) {
+  return {{"stamp_ns", m.stamp_ns()},
+          {"trigger_index", m.trigger_index()},
+          {"processing_ns", m.processing_ns()}};
+}
+
 template <class Message>
 nlohmann::json Decode(std::span<const std::byte> data) {
   Message message;
@@ -128,6 +158,9 @@ std::optional<nlohmann::json> DecodeMessageJson(std::string_view schema_name,
   if (schema_name == "ace::msgs::BallPositionMeasurement")
     return Decode<msgs::BallPositionMeasurement>(data);
   if (schema_name == "ace::msgs::SpinMeasurement") return Decode<msgs::SpinMeasurement>(data);
+  if (schema_name == "ace::msgs::TriangulatedBall") return Decode<msgs::TriangulatedBall>(data);
+  if (schema_name == "ace::msgs::TrackedBall") return Decode<msgs::TrackedBall>(data);
+  if (schema_name == "ace::msgs::FrameTiming") return Decode<msgs::FrameTiming>(data);
   return std::nullopt;
 }
 

@@ -2,6 +2,7 @@
 // recorded run.
 #include "sim_command.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <map>
@@ -47,7 +48,8 @@ int RunSimShots(const app::AceConfig& config, std::size_t count, std::optional<s
 }
 
 int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string& robot,
-              const std::filesystem::path& output, std::ostream& out) {
+              const std::filesystem::path& output, const std::vector<std::string>& render,
+              std::ostream& out) {
   sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits, config.sim,
                            config.world);
   const sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());
@@ -58,6 +60,16 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
     controller = std::make_unique<sim::HoldController>(simulator.world());
   }
   app::SimLogWriter log(output, config.log, config.resolved_yaml);
+  const bool cameras = std::find(render.begin(), render.end(), "cameras") != render.end();
+  if (cameras) {
+    std::vector<perception::CameraModel> rig;
+    for (const perception::CameraCalibration& c :
+         perception::ReadRigCalibrations(config.cameras.calibration))
+      rig.emplace_back(c);
+    log.EnableCameraMasks(std::move(rig), config.cameras, config.joint_dynamics.command_period,
+                          config.physics.ball.radius, config.world.robot.racket.radius,
+                          config.sim.seed);
+  }
   core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
   std::map<std::string, std::size_t> outcomes;
   std::map<std::string, std::size_t> ends;

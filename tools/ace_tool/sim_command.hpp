@@ -10,6 +10,7 @@
 #include <iosfwd>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "ace/app/config.hpp"
 
@@ -23,8 +24,10 @@ int RunSimShots(const app::AceConfig& config, std::size_t count, std::optional<s
 // Plays `count` episodes with the robot `robot` ("hold" or "scripted") and records them to
 // `output`; the seed is the configuration's sim.seed (main applies --seed as an override, so
 // the log records it). Prints the outcome counts and the speed. Returns the exit status.
+// `render` names sensors rendered and recorded besides the measurements: "cameras".
 int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string& robot,
-              const std::filesystem::path& output, std::ostream& out);
+              const std::filesystem::path& output, const std::vector<std::string>& render,
+              std::ostream& out);
 
 // Prints the statistics of a log written by RunSimRun next to its recorded configuration.
 int RunSimStats(const std::filesystem::path& log, std::ostream& out);

@@ -11,10 +11,12 @@
 
 #include "ace/core/config.hpp"
 #include "ace/io/mcap_writer.hpp"
+#include "ace/perception/ball_pipeline.hpp"
 #include "ace/perception/camera_placement.hpp"
 #include "ace/physics/params.hpp"
 #include "ace/robot/joint_dynamics.hpp"
 #include "ace/robot/joint_limits.hpp"
+#include "ace/sim/camera_masks.hpp"
 #include "ace/sim/episode.hpp"
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
@@ -40,7 +42,9 @@ struct AceConfig {
   sim::SensorModelsConfig sim;
   sim::ShotSamplingConfig shots;
   sim::SimConfig world;                   // the simulated robot, episodes, rewards, scripted robot
+  sim::CameraMasksConfig cameras;         // the simulated rig's masks (sim run --render cameras)
   perception::PlacementConfig placement;  // ace-tool calib place
+  perception::PerceptionConfig perception;  // the rig and the ball pipeline
   io::McapWriterOptions log;
   DemoConfig demo;
   std::string resolved_yaml;  // the merged document, recorded in logs

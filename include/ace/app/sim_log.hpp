@@ -1,14 +1,20 @@
 // The simulator's MCAP log (`ace-tool sim run`): ground truth on /truth/ball, /truth/robot and
-// /truth/events, measurements on /sensors/ball_position and /sensors/spin, and the resolved
-// configuration as metadata. Topics and fields are listed in docs/logs.md.
+// /truth/events, measurements on /sensors/ball_position and /sensors/spin, optionally the
+// cameras' mask datagrams on /camera/<id>/mask, and the resolved configuration as metadata. Topics
+// and fields are listed in docs/logs.md.
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
 #include "ace/io/mcap_writer.hpp"
+#include "ace/sim/camera_masks.hpp"
 #include "ace/sim/episode.hpp"
 
 namespace ace::app {
@@ -18,6 +24,9 @@ inline constexpr std::string_view kTruthRobotTopic = "/truth/robot";
 inline constexpr std::string_view kTruthEventsTopic = "/truth/events";
 inline constexpr std::string_view kBallPositionTopic = "/sensors/ball_position";
 inline constexpr std::string_view kSpinTopic = "/sensors/spin";
+// `/camera/<id>/mask`: one camera's mask datagrams, raw (docs/protocols.md), without a schema.
+inline constexpr std::string_view kCameraMaskEncoding = "ace.mask.v1";
+std::string CameraMaskTopic(int camera_id);
 
 // Records everything the simulator reports. Truth and events are logged at their time, the
 // measurements at their arrival time (publish time: capture time).
@@ -35,7 +44,19 @@ class SimLogWriter : public sim::EpisodeObserver {
   void OnBallPosition(std::uint32_t episode, const sim::BallPositionMeasurement& m) override;
   void OnSpin(std::uint32_t episode, const sim::SpinMeasurement& m) override;
 
-  void Close() { writer_.Close(); }
+  // From now on, renders every camera's mask at each trigger (a truth time on the cameras'
+  // period grid) and records its datagrams on CameraMaskTopic(id): log time the arrival
+  // (exposure + latency), publish time the exposure. The racket (a disc of `racket_radius` on
+  // the racket frame's z axis) hides the ball. Throws core::ConfigError for a period that is not
+  // a multiple of the command period.
+  void EnableCameraMasks(std::vector<perception::CameraModel> rig,
+                         const sim::CameraMasksConfig& config, double command_period,
+                         double ball_radius, double racket_radius, std::uint64_t seed);
+
+  void Close() {
+    FlushMasks(std::nullopt);
+    writer_.Close();
+  }
 
  private:
   io::McapWriter writer_;
@@ -45,6 +66,28 @@ class SimLogWriter : public sim::EpisodeObserver {
   std::uint16_t position_channel_ = 0;
   std::uint16_t spin_channel_ = 0;
   std::vector<std::byte> buffer_;  // reused for every message
+
+  struct CameraMasks {
+    sim::CameraMasksConfig config;
+    std::int64_t periods_per_trigger = 0;  // command periods
+    double command_period = 0.0;
+    double racket_radius = 0.0;
+    double ball_radius = 0.0;
+    std::unique_ptr<sim::CameraMaskRenderer> renderer;
+    std::vector<std::uint16_t> channels;  // per camera
+    std::vector<perception::MaskRun> runs;
+    struct Pending {
+      std::uint64_t arrival = 0;
+      std::uint64_t exposure = 0;
+      std::uint16_t channel = 0;
+      std::vector<std::uint8_t> datagram;
+    };
+    std::deque<Pending> pending;  // rendered, written once the log reaches their arrival
+  };
+  std::optional<CameraMasks> masks_;
+  void RecordMasks(double t, const physics::BallState& ball, const sim::RobotState& robot);
+  // Writes the pending datagrams that arrived by `log_time` (all of them without it).
+  void FlushMasks(std::optional<std::uint64_t> log_time);
 };
 
 }  // namespace ace::app

@@ -7,8 +7,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <string>
 #include <vector>
 
+#include "ace/core/config.hpp"
 #include "ace/perception/ball_candidates.hpp"
 #include "ace/perception/ball_tracker.hpp"
 #include "ace/perception/camera_model.hpp"
@@ -47,6 +49,16 @@ struct BallPipelineCounts {
   std::uint64_t overflowed_masks = 0;  // more runs than the blob extractor's capacity
   BallCandidateCounts candidates;
 };
+
+// The `perception` section's rig and pipeline (docs/configuration.md).
+struct PerceptionConfig {
+  std::string calibration;  // directory of the rig's cam*.yaml, relative to the working directory
+  std::int64_t deadline_ns = 1'000'000;  // the frame assembler's
+  BallPipelineSettings pipeline;
+};
+// Reads `calibration` and `pipeline` of the `perception` node (not `placement`). Throws
+// core::ConfigError naming the key.
+PerceptionConfig ParsePerceptionConfig(const core::ConfigNode& perception);
 
 class BallPipeline {
  public:

@@ -84,6 +84,8 @@ class BallTracker {
   void PredictTrajectory(double t_end, double sample_dt, physics::Trajectory& out) const;
 
   TrackStatus Status(double now) const;
+  // Points taken into the current track since it started (the start's included).
+  std::uint32_t track_length() const { return track_length_; }
   const TrackedBall& state() const { return state_; }
   std::uint64_t count(TrackUpdate update) const { return counts_[static_cast<int>(update)]; }
 
@@ -101,6 +103,7 @@ class BallTracker {
   TrackedBall state_;
   double last_measurement_t_ = 0.0;
   int refused_in_a_row_ = 0;
+  std::uint32_t track_length_ = 0;
   std::uint64_t counts_[kTrackUpdateCount] = {};
   mutable std::vector<physics::ContactEvent> events_;  // reserved once
 };

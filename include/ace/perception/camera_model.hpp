@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -80,6 +81,10 @@ class CameraModel {
 // expected (a missing key, a matrix of the wrong size, an unusable calibration), or OpenCV's own
 // parse error with the file's name.
 CameraCalibration ReadCalibration(const std::filesystem::path& path);
+// Reads every `cam*.yaml` of a directory (a rig), ordered by camera id. Throws
+// std::runtime_error naming the directory when it has none or two share an id, and as
+// ReadCalibration for a bad file.
+std::vector<CameraCalibration> ReadRigCalibrations(const std::filesystem::path& directory);
 // Writes one (OpenCV FileStorage YAML; the same keys ReadCalibration reads). Throws
 // std::runtime_error when the file cannot be written.
 void WriteCalibration(const std::filesystem::path& path, const CameraCalibration& calibration);

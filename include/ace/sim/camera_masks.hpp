@@ -8,10 +8,12 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "ace/core/config.hpp"
 #include "ace/core/random.hpp"
 #include "ace/perception/camera_model.hpp"
 #include "ace/perception/mask_packet.hpp"
@@ -74,6 +76,18 @@ class CameraMaskRenderer {
   std::vector<core::Rng> rngs_;
   std::vector<perception::MaskRun> scratch_;
 };
+
+// The `sim.cameras` section: the simulated rig and its masks, recorded by `ace-tool sim run
+// --render cameras` (docs/configuration.md).
+struct CameraMasksConfig {
+  std::string calibration;  // directory of cam*.yaml, relative to the working directory
+  double period = 0.005;    // between triggers, on the command-period grid [s]
+  double latency = 0.003;   // from the exposure's mid-point to the datagrams' arrival [s]
+  std::size_t max_datagram = perception::kDefaultMaskDatagramBytes;  // [bytes]
+  CameraMaskParams masks;
+};
+// Throws core::ConfigError naming the key.
+CameraMasksConfig ParseCameraMasksConfig(const core::ConfigNode& cameras);
 
 // Sorts runs by row and column and merges those that overlap or touch in a row, in place.
 void NormaliseRuns(std::vector<perception::MaskRun>& runs);
