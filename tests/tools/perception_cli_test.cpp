@@ -1,11 +1,17 @@
-// `ace-tool sim run --render cameras`, `replay perception` and `eval perception` end to end:
-// the masks are recorded, replayed into points and states, and evaluated against the truth; bad
-// arguments and files are refused with their names.
+// `ace-tool sim run --render cameras`, `replay perception`, `eval perception`, `calib observe`
+// and `calib solve` end to end: the masks are recorded, replayed into points and states and
+// evaluated against the truth, and a perturbed rig is calibrated back from them; bad arguments
+// and files are refused with their names.
+#include <cmath>
+#include <filesystem>
 #include <string>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
+
+#include "ace/perception/camera_model.hpp"
 
 #include "source_tree.hpp"
 #include "tool_runner.hpp"
@@ -57,6 +63,57 @@ TEST(PerceptionCli, RecordReplayAndEvaluate) {
               " --out " + replayed.string());
   ASSERT_EQ(dropped.status, 0) << dropped.err;
   EXPECT_GT(nlohmann::json::parse(dropped.out)["dropped_datagrams"].get<int>(), 1000);
+}
+
+// The rig's calibration from a recorded session: the ball's centres in the masks, then the bundle
+// adjustment from a rig whose seven free cameras are 2 cm and 0.2 degrees off.
+TEST(PerceptionCli, CalibObserveAndSolveBringAPerturbedRigBack) {
+  const auto log = TestDir() / "calib.mcap";
+  ASSERT_EQ(RunTool(Datasets() + "sim run --shots 6 --robot scripted --render cameras --out " +
+                    log.string())
+                .status,
+            0);
+  const auto csv = TestDir() / "observations.csv";
+  const ToolResult observe =
+      RunTool(Datasets() + "calib observe --log " + log.string() + " --out " + csv.string());
+  ASSERT_EQ(observe.status, 0) << observe.err;
+  EXPECT_GT(nlohmann::json::parse(observe.out)["observations"].get<int>(), 3000);
+
+  const std::filesystem::path truth_dir = std::filesystem::path(ACE_SOURCE_DIR) / "calibration";
+  const auto start_dir = TestDir() / "start";
+  std::filesystem::create_directories(start_dir);
+  const auto truth = perception::ReadRigCalibrations(truth_dir);
+  for (perception::CameraCalibration c : truth) {
+    if (c.id >= 2) {
+      const Eigen::Matrix3d turn =
+          Eigen::AngleAxisd(0.2 * M_PI / 180.0, Eigen::Vector3d(1, 2, 3).normalized())
+              .toRotationMatrix();
+      const Eigen::Vector3d centre =
+          -c.rotation.transpose() * c.translation + Eigen::Vector3d(0.02, -0.01, 0.015);
+      c.rotation = turn * c.rotation;
+      c.translation = -c.rotation * centre;
+    }
+    perception::WriteCalibration(start_dir / (c.name + ".yaml"), c);
+  }
+  const auto solved_dir = TestDir() / "solved";
+  const ToolResult solve =
+      RunTool(Datasets() + "--set perception.calibration=" + start_dir.string() +
+              " calib solve --observations " + csv.string() + " --out " + solved_dir.string());
+  ASSERT_EQ(solve.status, 0) << solve.err;
+  const nlohmann::json j = nlohmann::json::parse(solve.out);
+  for (const auto& camera : j["cameras"]) {
+    EXPECT_LT(camera["rms_after_px"].get<double>(), 0.3) << camera.dump();
+    if (!camera["fixed"].get<bool>()) {
+      EXPECT_GT(camera["rms_before_px"].get<double>(), 2.0) << camera.dump();
+    }
+  }
+  const auto solved = perception::ReadRigCalibrations(solved_dir);
+  ASSERT_EQ(solved.size(), truth.size());
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    const Eigen::Vector3d a = perception::CameraModel(solved[k]).centre();
+    const Eigen::Vector3d b = perception::CameraModel(truth[k]).centre();
+    EXPECT_LT((a - b).norm(), 5e-3) << solved[k].name;  // from 2.7 cm
+  }
 }
 
 TEST(PerceptionCli, FilesWithoutWhatIsNeededAreRefusedByName) {

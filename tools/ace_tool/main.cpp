@@ -158,6 +158,23 @@ int main(int argc, char** argv) {
   std::string place_out = "calibration";
   place->add_option("--out", place_out, "directory for the calibration files")
       ->capture_default_str();
+  CLI::App* observe = calib->add_subcommand(
+      "observe", "the ball's centres in recorded camera masks, as calib solve reads them");
+  std::string observe_log, observe_out;
+  observe->add_option("--log", observe_log, "MCAP log with /camera/<id>/mask")->required();
+  observe->add_option("--out", observe_out, "CSV of frame,camera_id,u,v")->required();
+  CLI::App* solve = calib->add_subcommand(
+      "solve", "bundle adjustment of the rig (perception.calibration) from ball observations");
+  std::string solve_observations, solve_out;
+  std::vector<int> solve_fixed = {0, 1};
+  bool solve_intrinsics = false;
+  solve->add_option("--observations", solve_observations, "CSV of frame,camera_id,u,v")->required();
+  solve->add_option("--out", solve_out, "directory for the solved calibration files")->required();
+  solve->add_option("--fix", solve_fixed, "camera ids held at their pose (at least two)")
+      ->delimiter(',')
+      ->capture_default_str();
+  solve->add_flag("--intrinsics", solve_intrinsics,
+                  "also solve focal length, principal point, k1, k2");
 
   CLI::App* demo = cli.add_subcommand("demo", "predicted rally written to an MCAP log");
   std::string demo_output;
@@ -205,6 +222,12 @@ int main(int argc, char** argv) {
     if (*qp_bench) return tool::RunQpBench(qp_file, qp_repeat, std::cout);
     if (*plan) return tool::RunPlan(resolved, plan_margin, std::cin, std::cout);
     if (*place) return tool::RunCalibPlace(resolved.placement, place_out, std::cout);
+    if (*observe) return tool::RunCalibObserve(resolved, observe_log, observe_out, std::cout);
+    if (*solve) {
+      return tool::RunCalibSolve(resolved, solve_observations, solve_out,
+                                 {solve_fixed.begin(), solve_fixed.end()}, solve_intrinsics,
+                                 std::cout);
+    }
     if (*run)
       return tool::RunSimRun(resolved, run_shots, run_robot, run_out, run_render, std::cout);
     if (*stats) return tool::RunSimStats(stats_file, std::cout);
