@@ -179,7 +179,10 @@ PerceptionReplayReport ReplayPerception(const std::filesystem::path& in,
       drain(now);
     }
   }
-  drain(std::numeric_limits<std::int64_t>::max());
+  // The frames still waiting go on at their deadlines, all passed by the last arrival's.
+  if (!inputs.empty()) {
+    drain(static_cast<std::int64_t>(inputs.back().log_time) + config.perception.deadline_ns);
+  }
   writer.Close();
   report.assembly = assembler.counts();
   report.pipeline = pipeline.counts();

@@ -23,7 +23,8 @@ std::string CameraMaskTopic(int camera_id) {
 
 void SimLogWriter::EnableCameraMasks(std::vector<perception::CameraModel> rig,
                                      const sim::CameraMasksConfig& config, double command_period,
-                                     double ball_radius, double racket_radius, std::uint64_t seed) {
+                                     double ball_radius, const sim::WorldRobotConfig& robot,
+                                     std::uint64_t seed) {
   const double ratio = config.period / command_period;
   const auto periods = static_cast<std::int64_t>(std::llround(ratio));
   if (periods < 1 || std::abs(ratio - static_cast<double>(periods)) > 1e-9 * ratio) {
@@ -34,7 +35,8 @@ void SimLogWriter::EnableCameraMasks(std::vector<perception::CameraModel> rig,
   m.config = config;
   m.periods_per_trigger = periods;
   m.command_period = command_period;
-  m.racket_radius = racket_radius;
+  m.racket_radius = robot.racket.radius;
+  m.collision = std::make_unique<robot::CollisionModel>(robot.urdf, robot.collision);
   m.ball_radius = ball_radius;
   for (const perception::CameraModel& camera : rig) {
     m.channels.push_back(
@@ -50,11 +52,24 @@ void SimLogWriter::RecordMasks(double t, const physics::BallState& ball,
   const std::int64_t step = std::llround(t / masks_->command_period);
   if (step % masks_->periods_per_trigger != 0) return;
   const auto trigger = static_cast<std::uint64_t>(step / masks_->periods_per_trigger);
+  // (a truth time reported twice, were an episode to start where the last ended, renders once)
+  if (masks_->last_trigger && trigger <= *masks_->last_trigger) return;
+  masks_->last_trigger = trigger;
   sim::RacketDisc racket;
   racket.centre = robot.racket.translation();
   racket.normal = robot.racket.linear().col(2);
   racket.radius = masks_->racket_radius;
+  masks_->collision->PosedShapes(robot.q, masks_->posed);
+  masks_->capsules.clear();
+  masks_->boxes.clear();
+  for (const robot::CollisionModel::PosedShape& s : masks_->posed) {
+    using Kind = robot::CollisionShape::Kind;
+    if (s.shape->kind == Kind::kCapsule) masks_->capsules.push_back(s.shape->capsule);
+    if (s.shape->kind == Kind::kBox && s.body != "racket") masks_->boxes.push_back(s.shape->box);
+  }
   sim::CameraOccluders occluders;
+  occluders.capsules = masks_->capsules;
+  occluders.boxes = masks_->boxes;
   occluders.discs = std::span(&racket, 1);
   const std::int64_t exposure = ToNanoseconds(t);
   const std::int64_t arrival = ToNanoseconds(t + masks_->config.latency);

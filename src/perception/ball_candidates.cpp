@@ -22,13 +22,16 @@ std::optional<BallOutline> ProjectBallOutline(const CameraModel& camera,
   const double cos_theta = c.z() / d;
   const double denominator = cos_theta * cos_theta - sin_alpha * sin_alpha;
   if (!(denominator > 0.0)) return std::nullopt;  // the cone reaches the image plane's horizon
+  // (Project refuses a centre beyond the model's one-to-one range, where the distortion folds)
+  const auto pixel = camera.Project(centre);
+  if (!pixel) return std::nullopt;
   const Eigen::Vector2d n = c.head<2>() / c.z();
   const Eigen::Matrix3d& k = camera.calibration().camera_matrix;
   const double magnification =
       std::sqrt(std::abs(camera.DistortionJacobian(n).determinant()) / (k(0, 0) * k(1, 1)));
   const double f = std::sqrt(k(0, 0) * k(1, 1)) * magnification;
   BallOutline outline;
-  outline.pixel = camera.Distort(n);
+  outline.pixel = *pixel;
   outline.major = f * sin_alpha * cos_alpha / denominator;
   outline.minor = f * sin_alpha / std::sqrt(denominator);
   return outline;

@@ -128,7 +128,7 @@ bool BallTracker::Propagate(const TrackedBall& from, double t, TrackedBall& to) 
     }
   }
   to.covariance = f * from.covariance * f.transpose() + noise;
-  to.covariance = 0.5 * (to.covariance + to.covariance.transpose());
+  to.covariance = (0.5 * (to.covariance + to.covariance.transpose())).eval();  // (aliasing)
   to.p = nominal.p;
   to.v = nominal.v;
   to.t = t;

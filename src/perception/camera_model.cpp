@@ -67,8 +67,13 @@ Eigen::Matrix3d LookAtRotation(const Eigen::Vector3d& centre, const Eigen::Vecto
 std::string CheckCalibration(const CameraCalibration& c) {
   std::ostringstream why;
   if (!AllFinite(c)) return "a number that is not finite";
-  if (c.width <= 0 || c.height <= 0) {
-    why << "image size " << c.width << " x " << c.height << ": expected positive";
+  if (c.width <= 0 || c.height <= 0 || c.width > 65535 || c.height > 65535) {
+    why << "image size " << c.width << " x " << c.height
+        << ": expected positive and at most 65535 (the mask packet's 16 bits)";
+    return why.str();
+  }
+  if (c.id < 0 || c.id > 65535) {
+    why << "camera id " << c.id << ": expected 0 to 65535 (the mask packet's 16 bits)";
     return why.str();
   }
   const Eigen::Matrix3d& k = c.camera_matrix;

@@ -26,8 +26,9 @@ FrameAssembler::FrameAssembler(const FrameAssemblerSettings& settings) : setting
     throw std::invalid_argument(
         "frame assembler: expected a positive deadline, capacities, window and resync count");
   }
-  // One slot more than the pending frames: an evicted frame waits there to be popped.
-  frames_.resize(settings.max_pending_frames + 1);
+  // Two slots more than the pending frames: an evicted frame waits in one to be popped, and the
+  // frame handed out by the last Pop stays valid in the other.
+  frames_.resize(settings.max_pending_frames + 2);
   for (FrameSlot& frame : frames_) {
     frame.masks.resize(settings.camera_ids.size());
     for (MaskSlot& mask : frame.masks) {
@@ -60,13 +61,20 @@ FrameAssembler::FrameSlot* FrameAssembler::Oldest() {
 
 FrameAssembler::FrameSlot* FrameAssembler::SlotFor(std::uint64_t trigger, std::int64_t arrival_ns) {
   std::size_t pending = 0;
+  FrameSlot* oldest_pending = nullptr;
   for (std::size_t i = 0; i < frames_.size(); ++i) {
     FrameSlot& f = frames_[i];
     if (!f.used || i == released_) continue;
     if (f.trigger_index == trigger) return f.evicted ? nullptr : &f;
-    if (!f.evicted) ++pending;
+    // A frame older than one already evicted would be passed on out of order: late.
+    if (f.evicted && trigger < f.trigger_index) return nullptr;
+    if (f.evicted) continue;
+    ++pending;
+    if (!oldest_pending || f.trigger_index < oldest_pending->trigger_index) oldest_pending = &f;
   }
   if (pending >= settings_.max_pending_frames) {
+    // A datagram older than every pending frame is late rather than a reason to evict one.
+    if (trigger < oldest_pending->trigger_index) return nullptr;
     // Pass the oldest on as it is; an evicted one still waiting to be popped is dropped.
     for (std::size_t i = 0; i < frames_.size(); ++i) {
       FrameSlot& f = frames_[i];
@@ -76,17 +84,8 @@ FrameAssembler::FrameSlot* FrameAssembler::SlotFor(std::uint64_t trigger, std::i
         last_passed_ = std::max(last_passed_.value_or(0), f.trigger_index);
       }
     }
-    FrameSlot* oldest = nullptr;
-    for (std::size_t i = 0; i < frames_.size(); ++i) {
-      FrameSlot& f = frames_[i];
-      if (f.used && !f.evicted && i != released_ &&
-          (!oldest || f.trigger_index < oldest->trigger_index)) {
-        oldest = &f;
-      }
-    }
-    oldest->evicted = true;
+    oldest_pending->evicted = true;
     ++counts_.evicted_frames;
-    if (trigger < oldest->trigger_index) return nullptr;  // (older than what is passed on)
   }
   for (std::size_t i = 0; i < frames_.size(); ++i) {
     FrameSlot& f = frames_[i];
@@ -103,7 +102,7 @@ FrameAssembler::FrameSlot* FrameAssembler::SlotFor(std::uint64_t trigger, std::i
     }
     return &f;
   }
-  return nullptr;  // (unreachable: one slot more than the pending frames)
+  return nullptr;  // (unreachable: two slots more than the pending frames)
 }
 
 void FrameAssembler::Push(std::span<const std::uint8_t> datagram, std::int64_t arrival_ns) {

@@ -15,6 +15,8 @@
 namespace ace::perception {
 namespace {
 
+constexpr std::size_t kMaxPorts = 64;
+
 [[noreturn]] void Fail(const std::string& what, const MaskReceiverSettings& s, std::uint16_t port) {
   throw std::system_error(errno, std::generic_category(),
                           "mask receiver: " + what + " " + s.address + ":" + std::to_string(port));
@@ -23,8 +25,10 @@ namespace {
 }  // namespace
 
 MaskReceiver::MaskReceiver(const MaskReceiverSettings& settings) : settings_(settings) {
-  if (settings.ports.empty() || settings.batch == 0 || settings.max_datagram == 0) {
-    throw std::invalid_argument("mask receiver: expected ports, a batch and a datagram size");
+  if (settings.ports.empty() || settings.ports.size() > kMaxPorts || settings.batch == 0 ||
+      settings.max_datagram == 0 || settings.max_batches == 0) {
+    throw std::invalid_argument(
+        "mask receiver: expected 1 to 64 ports, a batch, batches per call and a datagram size");
   }
   ::sockaddr_in address{};
   address.sin_family = AF_INET;
@@ -72,10 +76,9 @@ MaskReceiver::~MaskReceiver() {
 }
 
 bool MaskReceiver::Wait(int timeout_ms) {
-  // (at most a few ports: a fixed array keeps this allocation-free)
-  constexpr std::size_t kMaxPolled = 64;
-  ::pollfd fds[kMaxPolled];
-  const std::size_t n = std::min(sockets_.size(), kMaxPolled);
+  // (at most kMaxPorts: a fixed array keeps this allocation-free)
+  ::pollfd fds[kMaxPorts];
+  const std::size_t n = sockets_.size();
   for (std::size_t i = 0; i < n; ++i)
     fds[i] = {sockets_[i], POLLIN, 0};
   const int ready = ::poll(fds, n, timeout_ms);
@@ -89,7 +92,7 @@ bool MaskReceiver::Wait(int timeout_ms) {
 std::size_t MaskReceiver::Receive(std::int64_t now_ns, FrameAssembler& assembler) {
   std::size_t handed = 0;
   for (const int fd : sockets_) {
-    while (true) {
+    for (std::size_t batch = 0; batch < settings_.max_batches; ++batch) {
       for (::mmsghdr& m : messages_) {
         m.msg_hdr.msg_flags = 0;
         m.msg_len = 0;

@@ -130,13 +130,10 @@ TriangulationStatus Triangulate(std::span<const TriangulationView> views,
   int iterations = 0;
   double sum_squared = 0.0;
   std::uint32_t set = all;
-  bool degenerate = false;
   bool solved = false;
   if (LinearPoint(views, normals, all, p)) {
     solved = Refine(views, all, settings, p, h, iterations) &&
              Agreeing(views, p, settings.inlier_threshold, sum_squared, nullptr) == all;
-  } else {
-    degenerate = true;
   }
 
   if (!solved) {
@@ -144,15 +141,14 @@ TriangulationStatus Triangulate(std::span<const TriangulationView> views,
     // to the smaller squared error).
     std::uint32_t best = 0;
     int best_count = 0;
+    bool any_pair = false;
     double best_sum = INFINITY;
     for (int i = 0; i < n; ++i) {
       for (int j = i + 1; j < n; ++j) {
         const std::uint32_t pair = (1u << i) | (1u << j);
         Eigen::Vector3d q;
-        if (!LinearPoint(views, normals, pair, q)) {
-          degenerate = true;
-          continue;
-        }
+        if (!LinearPoint(views, normals, pair, q)) continue;
+        any_pair = true;
         double sum = 0.0;
         const std::uint32_t agreeing = Agreeing(views, q, settings.inlier_threshold, sum, nullptr);
         if ((agreeing & pair) != pair) continue;
@@ -165,7 +161,8 @@ TriangulationStatus Triangulate(std::span<const TriangulationView> views,
       }
     }
     if (best_count < 2) {
-      return degenerate ? TriangulationStatus::kDegenerate : TriangulationStatus::kNoConsensus;
+      // Degenerate only when no pair of views had a point at all.
+      return any_pair ? TriangulationStatus::kNoConsensus : TriangulationStatus::kDegenerate;
     }
     // Refine on the agreeing views, then take again those that agree with the refined point,
     // until the set stands still.

@@ -748,6 +748,13 @@ void CollisionModel::PairDistances(const JointVector& q, std::span<const std::ui
   }
 }
 
+void CollisionModel::PosedShapes(const JointVector& q, std::vector<PosedShape>& out) const {
+  PoseShapes(q);
+  out.clear();
+  for (const PlacedShape& shape : shapes_)
+    out.push_back({body_names_[shape.body], shape.on_robot ? &shape.world : &shape.local});
+}
+
 void CollisionModel::PoseShapes(const JointVector& q) const {
   LinkPoses(q, link_poses_);
   for (PlacedShape& shape : shapes_) {

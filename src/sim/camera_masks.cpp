@@ -195,18 +195,19 @@ void CameraMaskRenderer::RenderBall(const perception::CameraModel& camera, core:
   const double reach =
       1.25 * std::max(outline_a->major, outline_b->major) + 2.0 + kNoiseReach * params_.edge_noise;
   const perception::CameraCalibration& c = camera.calibration();
-  const int first_column = std::max(
-      0,
-      static_cast<int>(std::floor(std::min(outline_a->pixel.x(), outline_b->pixel.x()) - reach)));
-  const int last_column = std::min(
-      c.width - 1,
-      static_cast<int>(std::ceil(std::max(outline_a->pixel.x(), outline_b->pixel.x()) + reach)));
-  const int first_row = std::max(
-      0,
-      static_cast<int>(std::floor(std::min(outline_a->pixel.y(), outline_b->pixel.y()) - reach)));
-  const int last_row = std::min(
-      c.height - 1,
-      static_cast<int>(std::ceil(std::max(outline_a->pixel.y(), outline_b->pixel.y()) + reach)));
+  // The box in doubles, clamped to the image before any conversion to int.
+  const auto clamp = [](double x, int hi) {
+    return static_cast<int>(std::clamp(x, 0.0, static_cast<double>(hi)));
+  };
+  const int first_column =
+      clamp(std::floor(std::min(outline_a->pixel.x(), outline_b->pixel.x()) - reach), c.width - 1);
+  const int last_column =
+      clamp(std::ceil(std::max(outline_a->pixel.x(), outline_b->pixel.x()) + reach), c.width - 1);
+  const int first_row =
+      clamp(std::floor(std::min(outline_a->pixel.y(), outline_b->pixel.y()) - reach), c.height - 1);
+  const int last_row =
+      clamp(std::ceil(std::max(outline_a->pixel.y(), outline_b->pixel.y()) + reach), c.height - 1);
+  if (!std::isfinite(reach)) return;
   const double focal = std::sqrt(c.camera_matrix(0, 0) * c.camera_matrix(1, 1));
   const Eigen::Vector3d& o = camera.centre();
   for (int row = first_row; row <= last_row; ++row) {

@@ -18,6 +18,8 @@
 #include "ace/app/sim_log.hpp"
 #include "ace/io/mcap_reader.hpp"
 #include "ace/io/mcap_writer.hpp"
+#include "ace/robot/collision.hpp"
+#include "ace/robot/kinematics.hpp"
 #include "source_tree.hpp"
 
 namespace ace::app {
@@ -46,8 +48,7 @@ void Record(const AceConfig& config, std::size_t episodes, const std::filesystem
   for (const auto& c : perception::ReadRigCalibrations(config.cameras.calibration))
     rig.emplace_back(c);
   log.EnableCameraMasks(std::move(rig), config.cameras, config.joint_dynamics.command_period,
-                        config.physics.ball.radius, config.world.robot.racket.radius,
-                        config.sim.seed);
+                        config.physics.ball.radius, config.world.robot, config.sim.seed);
   core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
   for (std::size_t i = 0; i < episodes; ++i)
     simulator.RunEpisode(sampler.Sample(rng), striker, &log);
@@ -184,6 +185,62 @@ TEST(PerceptionReplayInput, DamagedDatagramsAreCountedAndALogWithoutMasksIsRefus
   std::filesystem::remove(damaged);
   std::filesystem::remove(no_masks);
   std::filesystem::remove(out);
+}
+
+// A ball right behind one of the robot's links, as camera 0 sees it, is hidden; moved aside it
+// is seen.
+TEST(CameraMaskRecording, TheRobotsLinksHideTheBall) {
+  std::vector<std::string> overrides = test::SourceTreeDataPaths();
+  overrides.push_back("sim.cameras.false_blobs=0");
+  const AceConfig config = LoadAceConfig(std::nullopt, overrides);
+  const auto rig = perception::ReadRigCalibrations(config.cameras.calibration);
+  const perception::CameraModel camera(rig[0]);
+  sim::RobotState robot;
+  robot.q = Eigen::Map<const Eigen::VectorXd>(
+      config.world.robot.ready.data(), static_cast<Eigen::Index>(config.world.robot.ready.size()));
+  robot.qd = robot::JointVector::Zero(robot.q.size());
+  robot.racket = robot::RobotKinematics(config.world.robot.urdf).RacketPose(robot.q);
+  const robot::CollisionModel model(config.world.robot.urdf, config.world.robot.collision);
+  std::vector<robot::CollisionModel::PosedShape> shapes;
+  model.PosedShapes(robot.q, shapes);
+  const robot::Capsule* link = nullptr;
+  for (const auto& s : shapes) {
+    if (s.shape->name == "forearm") link = &s.shape->capsule;
+  }
+  ASSERT_NE(link, nullptr);
+  const Eigen::Vector3d middle = 0.5 * (link->a + link->b);
+  const Eigen::Vector3d away = (middle - camera.centre()).normalized();
+  const Eigen::Vector3d hidden = middle + 0.3 * away;
+  const Eigen::Vector3d aside = hidden + 0.3 * away.cross(Eigen::Vector3d::UnitZ()).normalized();
+
+  const auto path = TempPath("occlusion.mcap");
+  {
+    SimLogWriter log(path, config.log, config.resolved_yaml);
+    std::vector<perception::CameraModel> models(rig.begin(), rig.end());
+    log.EnableCameraMasks(std::move(models), config.cameras, config.joint_dynamics.command_period,
+                          config.physics.ball.radius, config.world.robot, config.sim.seed);
+    physics::BallState ball;
+    ball.p = hidden;
+    log.OnTruth(0, 0.0, ball, true, robot);
+    ball.p = aside;
+    log.OnTruth(0, 0.005, ball, true, robot);
+    log.Close();
+  }
+  std::vector<std::uint32_t> runs;
+  io::McapReader reader(path);
+  reader.ReadMessages(
+      [&](const io::McapMessage& m) {
+        perception::MaskFragment f;
+        ASSERT_EQ(perception::DecodeMaskFragment(
+                      {reinterpret_cast<const std::uint8_t*>(m.data.data()), m.data.size()}, f),
+                  perception::MaskPacketError::kNone);
+        runs.push_back(f.run_count);
+      },
+      CameraMaskTopic(rig[0].id));
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[0], 0u);  // behind the forearm
+  EXPECT_GT(runs[1], 5u);  // beside it
+  std::filesystem::remove(path);
 }
 
 }  // namespace

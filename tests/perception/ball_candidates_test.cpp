@@ -69,6 +69,14 @@ TEST(BallOutline, MatchesTheExactOutlinesAreaWithAndWithoutDistortion) {
   EXPECT_GT(most_elongated, 1.02);  // the trials include outlines well off the axis
   const CameraModel& camera = rig[0];
   EXPECT_FALSE(ProjectBallOutline(camera, camera.centre(), 0.02).has_value());
+  // Far off the axis, where the test lens's polynomial folds back into the image: no outline,
+  // as Project gives no pixel.
+  const CameraModel folded = test::WithDistortion(camera);
+  const CameraCalibration& c = folded.calibration();
+  const Eigen::Vector3d far =
+      c.rotation.transpose() * (Eigen::Vector3d(2.4, 0.0, 1.0) - c.translation);
+  EXPECT_TRUE(folded.InImage(folded.Distort({2.4, 0.0})));
+  EXPECT_FALSE(ProjectBallOutline(folded, far, 0.02).has_value());
   EXPECT_FALSE(ProjectBallOutline(
                    camera, camera.centre() - camera.calibration().rotation.row(2).transpose(), 0.02)
                    .has_value());

@@ -173,6 +173,16 @@ TEST(CameraModel, LookAtPointsTheAxisAtTheTargetWithTheImageUpright) {
   EXPECT_LT(camera.Project(target + Eigen::Vector3d(0.0, 0.0, 0.3))->y(), at.y());
 }
 
+TEST(CameraModel, RefusesIdsAndSizesTheMaskPacketCannotCarry) {
+  CameraCalibration c = Camera({5.0, -3.0, 3.0}, {0.5, 0.2, 0.8});
+  c.id = 65536;
+  EXPECT_THAT(CheckCalibration(c), HasSubstr("camera id"));
+  c.id = -1;
+  EXPECT_THAT(CheckCalibration(c), HasSubstr("camera id"));
+  c.id = 65535;
+  EXPECT_EQ(CheckCalibration(c), "");
+}
+
 TEST(CameraModel, RefusesUnusableCalibrations) {
   const CameraCalibration good = Camera({-4.0, 3.5, 2.6}, {0.0, 0.0, 0.9});
   EXPECT_EQ(CheckCalibration(good), "");

@@ -199,6 +199,38 @@ TEST(FrameAssembler, TooManyPendingTriggersPassTheOldestOn) {
   EXPECT_EQ(assembler.counts().late, 1u);
 }
 
+TEST(FrameAssembler, AStragglerOlderThanEveryPendingFrameEvictsNothing) {
+  FrameAssemblerSettings settings = NineCameras();
+  settings.max_pending_frames = 2;
+  settings.min_cameras = 1;
+  FrameAssembler assembler(settings);
+  assembler.Push(EncodeMask(HeaderOf(0, 10), MaskOf(0, 10, 1)).front(), 0);
+  ASSERT_TRUE(assembler.Pop(5 * kMs).has_value());  // 10 passed on at its deadline
+  assembler.Push(EncodeMask(HeaderOf(0, 12), MaskOf(0, 12, 1)).front(), 6 * kMs);
+  assembler.Push(EncodeMask(HeaderOf(0, 13), MaskOf(0, 13, 1)).front(), 6 * kMs);
+  // Trigger 11 comes after 12 and 13 took both slots: late, and nothing evicted for it.
+  assembler.Push(EncodeMask(HeaderOf(1, 11), MaskOf(1, 11, 1)).front(), 6 * kMs);
+  EXPECT_EQ(assembler.counts().late, 1u);
+  EXPECT_EQ(assembler.counts().evicted_frames, 0u);
+  // One Pop, then a new trigger with both slots pending: the popped frame's slot stays valid,
+  // the oldest is evicted and the new one gets a slot.
+  const auto twelve = assembler.Pop(7 * kMs);
+  ASSERT_TRUE(twelve.has_value());
+  EXPECT_EQ(twelve->trigger_index, 12u);
+  assembler.Push(EncodeMask(HeaderOf(0, 14), MaskOf(0, 14, 1)).front(), 8 * kMs);
+  assembler.Push(EncodeMask(HeaderOf(0, 15), MaskOf(0, 15, 1)).front(), 8 * kMs);
+  ExpectFrame(*twelve, 12, 1);
+  EXPECT_EQ(assembler.counts().late, 1u);
+  EXPECT_EQ(assembler.counts().evicted_frames, 1u);  // 13, for 15
+  // A datagram of a trigger older than the evicted 13 would go out of order: late.
+  assembler.Push(EncodeMask(HeaderOf(2, 12), MaskOf(2, 12, 1)).front(), 8 * kMs);
+  EXPECT_EQ(assembler.counts().late, 2u);
+  std::vector<std::uint64_t> order;
+  while (const auto f = assembler.Pop(100 * kMs))
+    order.push_back(f->trigger_index);
+  EXPECT_EQ(order, (std::vector<std::uint64_t>{13, 14, 15}));
+}
+
 TEST(FrameAssembler, AFarTriggerIsDroppedUntilTheJumpIsForGood) {
   FrameAssemblerSettings settings = NineCameras();
   settings.resync_after = 5;

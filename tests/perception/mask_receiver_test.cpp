@@ -138,6 +138,30 @@ TEST(MaskReceiver, BindingErrorsNameTheAddressAndPort) {
   EXPECT_THROW(MaskReceiver{bad}, std::invalid_argument);
   bad = Loopback(0);
   EXPECT_THROW(MaskReceiver{bad}, std::invalid_argument);
+  bad = Loopback(65);  // more than Wait polls
+  EXPECT_THROW(MaskReceiver{bad}, std::invalid_argument);
+}
+
+TEST(MaskReceiver, AReceiveReadsAtMostItsBatchesPerSocket) {
+  MaskReceiverSettings settings = Loopback(1);
+  settings.batch = 4;
+  settings.max_batches = 2;
+  MaskReceiver receiver(settings);
+  FrameAssemblerSettings assembler_settings;
+  assembler_settings.camera_ids = {0};
+  FrameAssembler assembler(assembler_settings);
+  Sender sender;
+  for (int i = 0; i < 20; ++i)
+    sender.Send(receiver.ports()[0], std::vector<std::uint8_t>(10, 0x41));
+  ASSERT_TRUE(receiver.Wait(1000));
+  // Loopback queues a datagram as it is sent (in the sender's softirq); 50 ms more lets a
+  // loaded machine finish all 20 before the count is taken.
+  ::usleep(50000);
+  EXPECT_EQ(receiver.Receive(0, assembler), 8u);  // 2 batches of 4
+  std::size_t rest = 0;
+  for (int attempt = 0; attempt < 10 && rest < 12; ++attempt)
+    rest += receiver.Receive(0, assembler);
+  EXPECT_EQ(rest, 12u);
 }
 
 }  // namespace

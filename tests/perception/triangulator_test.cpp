@@ -111,6 +111,10 @@ TEST(Triangulator, WhatCannotBeTriangulatedIsRefusedWithItsReason) {
   // One camera twice: parallel rays.
   const std::vector<TriangulationView> same = {views[0], views[0]};
   EXPECT_EQ(Triangulate(same, TriangulatorSettings{}, point), TriangulationStatus::kDegenerate);
+  // A degenerate pair among views that disagree: no consensus, not degenerate.
+  const std::vector<TriangulationView> mixed = {
+      views[0], views[0], {views[1].camera, views[1].pixel + Eigen::Vector2d(80.0, 0.0), 0.5}};
+  EXPECT_EQ(Triangulate(mixed, TriangulatorSettings{}, point), TriangulationStatus::kNoConsensus);
   // Every view somewhere else: no two agree.
   std::vector<TriangulationView> scattered = views;
   for (std::size_t i = 0; i < scattered.size(); ++i)

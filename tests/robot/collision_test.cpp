@@ -353,6 +353,35 @@ TEST_F(CollisionModelTest, LinkPosesEndInTheRacketPoseOfRobotKinematics) {
   }
 }
 
+TEST_F(CollisionModelTest, PosedShapesFollowTheLinksAndLeaveTheEnvironment) {
+  // The racket's blade box is centred on the racket frame's origin: posed, its centre is the
+  // racket's position; the table and the net stay where the file puts them.
+  std::vector<CollisionModel::PosedShape> shapes;
+  std::vector<Eigen::Isometry3d> poses;
+  for (const double shoulder : {0.0, 0.7}) {
+    JointVector q = q_;
+    q[2] = shoulder;
+    model_.PosedShapes(q, shapes);
+    model_.LinkPoses(q, poses);
+    int blades = 0, tables = 0, floors = 0;
+    for (const CollisionModel::PosedShape& s : shapes) {
+      if (s.body == "racket" && s.shape->name == "blade") {
+        ++blades;
+        EXPECT_LT((s.shape->box.centre - poses.back().translation()).norm(), 1e-12);
+        EXPECT_TRUE(s.shape->box.rotation.isApprox(poses.back().linear(), 1e-12));
+      }
+      if (s.body == "table") {
+        ++tables;
+        EXPECT_NEAR(s.shape->box.centre.z(), -0.0125, 1e-15);
+      }
+      floors += s.body == "floor";
+    }
+    EXPECT_EQ(blades, 1);
+    EXPECT_EQ(tables, 1);
+    EXPECT_EQ(floors, 1);
+  }
+}
+
 TEST_F(CollisionModelTest, UprightArmIsCollisionFree) {
   const CollisionDistance d = model_.MinimumDistance(q_);
   // At q = 0 the closest pair is the racket handle's end over the wrist_1 capsule: 0.08 m of

@@ -67,8 +67,7 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
          perception::ReadRigCalibrations(config.cameras.calibration))
       rig.emplace_back(c);
     log.EnableCameraMasks(std::move(rig), config.cameras, config.joint_dynamics.command_period,
-                          config.physics.ball.radius, config.world.robot.racket.radius,
-                          config.sim.seed);
+                          config.physics.ball.radius, config.world.robot, config.sim.seed);
   }
   core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
   std::map<std::string, std::size_t> outcomes;

@@ -46,12 +46,15 @@ class SimLogWriter : public sim::EpisodeObserver {
 
   // From now on, renders every camera's mask at each trigger (a truth time on the cameras'
   // period grid) and records its datagrams on CameraMaskTopic(id): log time the arrival
-  // (exposure + latency), publish time the exposure. The racket (a disc of `racket_radius` on
-  // the racket frame's z axis) hides the ball. Throws core::ConfigError for a period that is not
-  // a multiple of the command period.
+  // (exposure + latency), publish time the exposure. What hides the ball: the robot's links as
+  // its collision geometry (robot.urdf, robot.collision) at the truth's joint positions, the
+  // racket's blade as its disc (robot.racket; the geometry's box around it would hide too
+  // much), the table and the net. Throws core::ConfigError for a period that is not a multiple
+  // of the command period or unreadable robot files.
   void EnableCameraMasks(std::vector<perception::CameraModel> rig,
                          const sim::CameraMasksConfig& config, double command_period,
-                         double ball_radius, double racket_radius, std::uint64_t seed);
+                         double ball_radius, const sim::WorldRobotConfig& robot,
+                         std::uint64_t seed);
 
   void Close() {
     FlushMasks(std::nullopt);
@@ -73,6 +76,11 @@ class SimLogWriter : public sim::EpisodeObserver {
     double command_period = 0.0;
     double racket_radius = 0.0;
     double ball_radius = 0.0;
+    std::unique_ptr<robot::CollisionModel> collision;
+    std::vector<robot::CollisionModel::PosedShape> posed;
+    std::vector<robot::Capsule> capsules;
+    std::vector<robot::Box> boxes;
+    std::optional<std::uint64_t> last_trigger;
     std::unique_ptr<sim::CameraMaskRenderer> renderer;
     std::vector<std::uint16_t> channels;  // per camera
     std::vector<perception::MaskRun> runs;

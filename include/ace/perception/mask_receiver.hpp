@@ -22,6 +22,9 @@ struct MaskReceiverSettings {
   std::size_t batch = 64;            // datagrams per recvmmsg call
   std::size_t max_datagram = 9000;  // bytes; larger ones are counted and dropped (jumbo frames fit)
   int receive_buffer_bytes = 4 << 20;  // SO_RCVBUF asked for (the kernel may grant less)
+  // recvmmsg calls per socket and Receive: a flooding sender cannot keep Receive from
+  // returning (to the deadlines and the other sockets).
+  std::size_t max_batches = 16;
 };
 
 struct MaskReceiverCounts {

@@ -162,6 +162,16 @@ class CollisionModel {
   void PairDistances(const JointVector& q, std::span<const std::uint8_t> evaluate,
                      std::span<double> out) const;
 
+  // Every shape in the world frame, the robot's posed at q and the environment's as they are,
+  // with its body's name ("racket" for the racket, "table", "net", "floor"), into `out`
+  // (cleared; its capacity is reused). The shapes point into the model and stay valid until the
+  // next query. Counts as a query (PairLeverArmsAtLastQuery then refers to q).
+  struct PosedShape {
+    std::string_view body;
+    const CollisionShape* shape = nullptr;
+  };
+  void PosedShapes(const JointVector& q, std::vector<PosedShape>& out) const;
+
   // The closest pair over all checked pairs.
   CollisionDistance MinimumDistance(const JointVector& q) const;
   // True if some checked pair is closer than `margin` [m] (0: touching or penetrating). Stops
