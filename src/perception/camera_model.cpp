@@ -148,7 +148,10 @@ Eigen::Vector2d CameraModel::Undistort(const Eigen::Vector2d& pixel) const {
   const auto& [k1, k2, p1, p2, k3] = calibration_.distortion;
   const Eigen::Matrix3d& k = calibration_.camera_matrix;
   const Eigen::Vector2d target((pixel.x() - k(0, 2)) / k(0, 0), (pixel.y() - k(1, 2)) / k(1, 1));
-  // Newton on D(a, b) = target from the distorted point itself (exact without distortion).
+  // Without distortion the target is the answer (Newton's first step from it would be zero):
+  // the rendered masks undistort every pixel of the ball's box.
+  if (k1 == 0.0 && k2 == 0.0 && p1 == 0.0 && p2 == 0.0 && k3 == 0.0) return target;
+  // Newton on D(a, b) = target from the distorted point itself.
   Eigen::Vector2d n = target;
   for (int iteration = 0; iteration < 30; ++iteration) {
     const double a = n.x();

@@ -4,6 +4,7 @@
 // with many false blobs.
 #include "ace/perception/ball_pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <vector>
@@ -13,11 +14,14 @@
 #include "ace/core/random.hpp"
 #include "ace/sim/camera_masks.hpp"
 #include "default_rig.hpp"
+#include "test_scale.hpp"
 
 namespace ace::sim {
 namespace {
 
 using namespace ace::perception;
+
+constexpr int kFlights = std::max(1, 12 / test::kSweepDivisor);
 
 struct ChainErrors {
   double point_rms = 0.0;     // triangulated positions [m]
@@ -116,7 +120,8 @@ void Record(const char* name, const ChainErrors& e) {
 }
 
 TEST(BallPipeline, TracksRenderedFlightsToMillimetresWithAllCameras) {
-  const ChainErrors e = RunFlights(CameraMaskParams{}, {}, 12);
+  // (the sanitizer build flies a tenth of the flights: test_scale.hpp)
+  const ChainErrors e = RunFlights(CameraMaskParams{}, {}, kFlights);
   Record("nine", e);
   EXPECT_EQ(e.triangulated, 1.0);
   EXPECT_LT(e.point_rms, 1e-3);
@@ -129,8 +134,8 @@ TEST(BallPipeline, TracksRenderedFlightsToMillimetresWithAllCameras) {
 TEST(BallPipeline, KeepsTrackingWithFourOfNineCamerasDropped) {
   // Cameras 0, 2, 4 and 6 send nothing: the rest see every point of the volume at least once
   // less, some not at all; the loss is measured against the nine-camera run.
-  const ChainErrors all = RunFlights(CameraMaskParams{}, {}, 12);
-  const ChainErrors five = RunFlights(CameraMaskParams{}, {0, 2, 4, 6}, 12);
+  const ChainErrors all = RunFlights(CameraMaskParams{}, {}, kFlights);
+  const ChainErrors five = RunFlights(CameraMaskParams{}, {0, 2, 4, 6}, kFlights);
   Record("five", five);
   EXPECT_GT(five.triangulated, 0.9);
   EXPECT_LT(five.position_rms, 3e-3);
@@ -142,7 +147,7 @@ TEST(BallPipeline, KeepsTrackingWithFourOfNineCamerasDropped) {
 TEST(BallPipeline, ManyFalseBlobsCostNothing) {
   CameraMaskParams noisy;
   noisy.false_blobs = 3.0;
-  const ChainErrors e = RunFlights(noisy, {}, 8);
+  const ChainErrors e = RunFlights(noisy, {}, std::max(1, 8 / test::kSweepDivisor));
   Record("false_blobs", e);
   EXPECT_EQ(e.triangulated, 1.0);
   EXPECT_LT(e.position_rms, 1e-3);

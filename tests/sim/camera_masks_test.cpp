@@ -12,6 +12,7 @@
 #include "ace/perception/mask_blobs.hpp"
 #include "ace/perception/triangulator.hpp"
 #include "default_rig.hpp"
+#include "test_scale.hpp"
 
 namespace ace::sim {
 namespace {
@@ -206,7 +207,7 @@ TEST(CameraMasks, ThePerceptionChainFindsTheBallToMillimetres) {
   int points = 0;
   int views = 0;
   int seen = 0;
-  constexpr int kTrials = 200;
+  constexpr int kTrials = 200 / test::kSweepDivisor;  // (a tenth under the sanitizers)
   for (int trial = 0; trial < kTrials; ++trial) {
     const Eigen::Vector3d p(rng.Uniform(-2.8, 2.8), rng.Uniform(-0.7, 0.7),
                             rng.Uniform(0.04, 0.94));

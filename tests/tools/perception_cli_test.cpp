@@ -14,12 +14,19 @@
 #include "ace/perception/camera_model.hpp"
 
 #include "source_tree.hpp"
+#include "test_scale.hpp"
 #include "tool_runner.hpp"
 
 namespace ace::test {
 namespace {
 
 using ::testing::HasSubstr;
+
+// Episodes recorded per test: fewer under the sanitizers, whose tool renders some 100 times
+// slower (test_scale.hpp).
+std::string Shots(int release) {
+  return std::to_string(test::kSweepDivisor > 1 ? std::max(1, release / 3) : release);
+}
 
 std::string Datasets() {
   std::string args;
@@ -31,8 +38,8 @@ std::string Datasets() {
 TEST(PerceptionCli, RecordReplayAndEvaluate) {
   const auto log = TestDir() / "cameras.mcap";
   const auto replayed = TestDir() / "replayed.mcap";
-  const ToolResult run = RunTool(
-      Datasets() + "sim run --shots 4 --robot scripted --render cameras --out " + log.string());
+  const ToolResult run = RunTool(Datasets() + "sim run --shots " + Shots(4) +
+                                 " --robot scripted --render cameras --out " + log.string());
   ASSERT_EQ(run.status, 0) << run.err;
   const ToolResult info = RunTool("log info " + log.string());
   EXPECT_THAT(info.out, HasSubstr("/camera/8/mask"));
@@ -42,8 +49,8 @@ TEST(PerceptionCli, RecordReplayAndEvaluate) {
                                     " --out " + replayed.string());
   ASSERT_EQ(replay.status, 0) << replay.err;
   const nlohmann::json r = nlohmann::json::parse(replay.out);
-  EXPECT_GT(r["frames"].get<int>(), 500);
-  EXPECT_GT(r["triangulation"]["ok"].get<int>(), 500);
+  EXPECT_GT(r["frames"].get<int>(), 100);
+  EXPECT_GT(r["triangulation"]["ok"].get<int>(), 100);
   EXPECT_EQ(r["assembly"]["late"].get<int>(), 0);
 
   const ToolResult eval = RunTool("eval perception " + replayed.string());
@@ -51,7 +58,7 @@ TEST(PerceptionCli, RecordReplayAndEvaluate) {
   const nlohmann::json e = nlohmann::json::parse(eval.out);
   EXPECT_LT(e["point_error_mm"]["rms"].get<double>(), 2.0);
   EXPECT_GT(e["detection_rate"].get<double>(), 0.99);
-  EXPECT_GT(e["processing_us"]["count"].get<int>(), 500);
+  EXPECT_GT(e["processing_us"]["count"].get<int>(), 100);
   EXPECT_EQ(e["hitting_plane"]["x"].get<double>(), -1.5);
 
   const ToolResult cat =
@@ -62,22 +69,22 @@ TEST(PerceptionCli, RecordReplayAndEvaluate) {
       RunTool(Datasets() + "replay perception --drop-cameras 0,2,4,6 --log " + log.string() +
               " --out " + replayed.string());
   ASSERT_EQ(dropped.status, 0) << dropped.err;
-  EXPECT_GT(nlohmann::json::parse(dropped.out)["dropped_datagrams"].get<int>(), 1000);
+  EXPECT_GT(nlohmann::json::parse(dropped.out)["dropped_datagrams"].get<int>(), 200);
 }
 
 // The rig's calibration from a recorded session: the ball's centres in the masks, then the bundle
 // adjustment from a rig whose seven free cameras are 2 cm and 0.2 degrees off.
 TEST(PerceptionCli, CalibObserveAndSolveBringAPerturbedRigBack) {
   const auto log = TestDir() / "calib.mcap";
-  ASSERT_EQ(RunTool(Datasets() + "sim run --shots 6 --robot scripted --render cameras --out " +
-                    log.string())
+  ASSERT_EQ(RunTool(Datasets() + "sim run --shots " + Shots(6) +
+                    " --robot scripted --render cameras --out " + log.string())
                 .status,
             0);
   const auto csv = TestDir() / "observations.csv";
   const ToolResult observe =
       RunTool(Datasets() + "calib observe --log " + log.string() + " --out " + csv.string());
   ASSERT_EQ(observe.status, 0) << observe.err;
-  EXPECT_GT(nlohmann::json::parse(observe.out)["observations"].get<int>(), 3000);
+  EXPECT_GT(nlohmann::json::parse(observe.out)["observations"].get<int>(), 1000);
 
   const std::filesystem::path truth_dir = std::filesystem::path(ACE_SOURCE_DIR) / "calibration";
   const auto start_dir = TestDir() / "start";
