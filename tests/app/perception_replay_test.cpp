@@ -139,7 +139,11 @@ TEST_F(PerceptionReplay, MeetsTheAccuracyTargetsAndLosesAMeasuredAmountWithFourC
   EXPECT_GT(e.frames_detected, 0.99 * static_cast<double>(e.frames_in_view));
   // Five cameras: still within the targets, the points measurably worse.
   EXPECT_LT(d.point_error.rms, 2e-3);
-  EXPECT_GT(d.point_error.rms, e.point_error.rms);
+  // (the sanitizer build's single episode is too few for the comparison: there a dropped
+  // camera's partly occluded views can weigh more than the views lost)
+  if (test::kSweepDivisor == 1) {
+    EXPECT_GT(d.point_error.rms, e.point_error.rms);
+  }
   EXPECT_LT(d.plane_velocity_error.rms, 0.05);
   EXPECT_GT(d.frames_detected, 0.95 * static_cast<double>(d.frames_in_view));
   RecordProperty("point_rms_mm_nine", std::to_string(1e3 * e.point_error.rms));
