@@ -83,7 +83,7 @@ class FrameAssembler {
   void Push(std::span<const std::uint8_t> datagram, std::int64_t arrival_ns);
 
   // The oldest frame, if it is complete or its deadline has passed at `now_ns` (or it was
-  // evicted). Its spans stay valid until the next Push or Pop.
+  // evicted). Its spans stay valid until the next Pop (Push never reuses its slot).
   std::optional<AssembledFrame> Pop(std::int64_t now_ns);
 
   // When the oldest pending frame's deadline passes; none without pending frames.
