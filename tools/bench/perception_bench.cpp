@@ -31,11 +31,8 @@ using namespace ace::perception;
 constexpr double kBallRadius = 0.02;
 
 std::vector<CameraModel> DefaultRig() {
-  const std::filesystem::path dir = std::filesystem::path(ACE_SOURCE_DIR) / "calibration";
-  std::vector<CameraModel> rig;
-  for (int k = 0; k < 9; ++k)
-    rig.emplace_back(ReadCalibration(dir / ("cam" + std::to_string(k) + ".yaml")));
-  return rig;
+  const auto rig = ReadRigCalibrations(std::filesystem::path(ACE_SOURCE_DIR) / "calibration");
+  return {rig.begin(), rig.end()};
 }
 
 struct Frame {
