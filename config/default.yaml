@@ -190,3 +190,43 @@ perception:
     report_spacing: 0.1    # and for the reported coverage [m]
     max_evaluations: 6000  # CMA-ES budget
     seed: 1
+
+daemon:                    # ace-controller (docs/operations.md)
+  mode: sim                # live: SocketCAN and the real sensors; sim: the simulated drives (replay: not built yet)
+  lock_memory: true        # mlockall at start-up (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)
+  arm_on_start: false      # enable the drives as soon as they are configured (sim and tests; live: a command arms)
+  diagnostics_period: 0.1  # the CAN thread's timing and bus summary on /diagnostics/can [s]
+  threads:                 # SCHED_FIFO priority (0 = SCHED_OTHER) and CPUs ([] = any); docs/operations.md
+    can:        {priority: 80, cpus: []}
+    supervisor: {priority: 0, cpus: []}
+    recorder:   {priority: 0, cpus: []}
+    telemetry:  {priority: 0, cpus: []}
+  supervisor:
+    period: 0.02           # how often heartbeats are checked and WATCHDOG=1 sent [s]
+    stale_after: 0.1       # a thread whose heartbeat is older than this is stale: no WATCHDOG=1 [s]
+  recorder:
+    queue: 4096            # messages each thread-to-recorder queue holds; more are dropped and counted
+  can:
+    cycle: 0.001           # SYNC and setpoint period: CiA 402 interpolation period [s]
+    max_bus_load: 0.7      # a bus whose worst-case cycle load is above this is refused [-]
+    boot_timeout: 2.0      # drives must send their boot-up message within this [s]
+    sdo_timeout: 0.05      # each configuration SDO must be answered within this [s]
+    heartbeat_ms: 100      # the drives' heartbeat producer time (1017h) [ms]
+    heartbeat_timeout: 0.35  # a drive silent for this long is lost [s]
+    max_missed_feedback: 10  # cycles in a row without a drive's TPDO before it is a fault
+    buses:                 # live: SocketCAN interfaces; sim: in-process buses with the same timing
+      can0: {interface: can0, bitrate: 1000000, data_bitrate: 5000000, fd: true}
+      can1: {interface: can1, bitrate: 1000000, data_bitrate: 5000000, fd: true}
+    drives:                # per joint, in the robot's joint order: bus, CANopen node id, drive counts per m or rad
+      rail_y:        {bus: can0, node: 1, counts_per_unit: 1000000, velocity_offset: true}
+      rail_x:        {bus: can0, node: 2, counts_per_unit: 1000000, velocity_offset: true}
+      shoulder_pan:  {bus: can0, node: 3, counts_per_unit: 100000, velocity_offset: true}
+      shoulder_lift: {bus: can0, node: 4, counts_per_unit: 100000, velocity_offset: true}
+      elbow:         {bus: can1, node: 5, counts_per_unit: 100000, velocity_offset: true}
+      wrist_1:       {bus: can1, node: 6, counts_per_unit: 100000, velocity_offset: true}
+      wrist_2:       {bus: can1, node: 7, counts_per_unit: 100000, velocity_offset: true}
+      wrist_3:       {bus: can1, node: 8, counts_per_unit: 100000, velocity_offset: true}
+  telemetry:               # Fast DDS: robot state and diagnostics out, commands in (docs/operations.md)
+    enabled: true
+    domain: 0              # the DDS domain id (ace-tool dds --domain must match)
+    period: 0.01           # robot state published at most this often; diagnostics as they come [s]

@@ -30,7 +30,7 @@ add_library(ace_tool_commands STATIC ace_tool/json_input.cpp ace_tool/physics_co
             ace_tool/message_json.cpp ace_tool/log_command.cpp ace_tool/demo_command.cpp
             ace_tool/sim_command.cpp ace_tool/qp_command.cpp
             ace_tool/plan_command.cpp ace_tool/calib_command.cpp
-            ace_tool/perception_command.cpp)
+            ace_tool/perception_command.cpp ace_tool/dds_command.cpp)
 target_include_directories(ace_tool_commands PUBLIC ace_tool)
 target_link_libraries(ace_tool_commands PUBLIC ace_app ace_control nlohmann_json::nlohmann_json
                       PRIVATE ace_build_flags)
@@ -40,3 +40,6 @@ add_executable(ace-tool ace_tool/main.cpp ace_tool/bench_command.cpp
 target_include_directories(ace-tool PRIVATE bench)
 target_link_libraries(ace-tool PRIVATE ace_tool_commands ace_sim Ceres::ceres CLI11::CLI11
                       benchmark::benchmark ace_build_flags)
+
+add_executable(ace-controller controller/main.cpp)
+target_link_libraries(ace-controller PRIVATE ace_app CLI11::CLI11 ace_build_flags)

@@ -5,6 +5,8 @@
 #   tools/dev.sh demo    install missing packages, build Release, run the embedded-default demo
 #                        (a predicted rally, then 20 simulated episodes with the robot)
 #   tools/dev.sh build   install missing packages, build Release only
+#   tools/dev.sh install build Release, install ace-controller and ace-tool, the robot files, the
+#                        configuration overlay (kept if present) and the systemd unit
 #
 # Environment: ACE_JOBS (parallel build jobs, default 2), CI=true turns warnings into errors.
 set -euo pipefail
@@ -22,7 +24,7 @@ packages=(
   libfastcdr-dev libfastrtps-dev fastddsgen
   libcli11-dev nlohmann-json3-dev
   libopencv-dev libonnx-dev libprotobuf-dev libceres-dev
-  liburdfdom-dev liborocos-kdl-dev
+  liburdfdom-dev liborocos-kdl-dev libsystemd-dev rt-tests
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 
@@ -69,6 +71,32 @@ case "$cmd" in
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
       run_tests "$sanitize_dir"
     ;;
+  install)
+    install_packages
+    build "$release_dir" -DCMAKE_BUILD_TYPE=Release
+    sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo=sudo
+    prefix=${ACE_PREFIX:-/usr/local}
+    $sudo install -D -m 0755 "$release_dir/bin/ace-controller" "$prefix/bin/ace-controller"
+    $sudo install -D -m 0755 "$release_dir/bin/ace-tool" "$prefix/bin/ace-tool"
+    # The working directory of the service: the files the configuration names by relative path.
+    $sudo mkdir -p "$prefix/share/ace"
+    $sudo cp -r "$root/config" "$root/calibration" "$prefix/share/ace/"
+    $sudo install -d -m 0755 /etc/ace
+    if [ -e /etc/ace/ace.yaml ]; then
+      echo "dev.sh: keeping /etc/ace/ace.yaml"
+    else
+      $sudo install -m 0644 "$root/config/ace.yaml.example" /etc/ace/ace.yaml
+    fi
+    $sudo install -D -m 0644 "$root/config/systemd/ace-controller.service" \
+      /etc/systemd/system/ace-controller.service
+    if [ -d /run/systemd/system ]; then
+      $sudo systemctl daemon-reload
+      echo "dev.sh: installed; start with: systemctl enable --now ace-controller"
+    else
+      echo "dev.sh: installed (systemd is not running here: the unit is in place for the next boot)"
+    fi
+    ;;
   demo)
     install_packages
     build "$release_dir" -DCMAKE_BUILD_TYPE=Release
@@ -80,7 +108,7 @@ case "$cmd" in
     exec "$release_dir/bin/ace-tool" sim run --shots 20 --robot scripted --out build/ace-sim.mcap
     ;;
   *)
-    echo "usage: tools/dev.sh {test|demo|build}" >&2
+    echo "usage: tools/dev.sh {test|demo|build|install}" >&2
     exit 2
     ;;
 esac

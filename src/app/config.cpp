@@ -71,6 +71,7 @@ AceConfig ParseAceConfig(const core::ConfigDocument& document) {
   perception.ExpectNoOtherKeys();
   config.log = ParseLogOptions(root.Child("log"));
   config.demo = ParseDemoConfig(root.Child("demo"));
+  config.daemon = ParseDaemonConfig(root.Child("daemon"), config.joint_dynamics);
   root.ExpectNoOtherKeys();
   config.resolved_yaml = document.Dump();
   return config;

@@ -250,6 +250,25 @@ std::int64_t ConfigNode::Integer(std::string_view key, std::int64_t min, std::in
   return x;
 }
 
+std::vector<std::int64_t> ConfigNode::IntegerList(std::string_view key, std::int64_t min,
+                                                  std::int64_t max) const {
+  std::string full_path;
+  const YAML::Node value = Value(key, &full_path);
+  const std::string expected =
+      "a list of integers in [" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  if (!value.IsSequence()) Fail(full_path, value, expected);
+  std::vector<std::int64_t> out;
+  for (std::size_t i = 0; i < value.size(); ++i) {
+    std::int64_t x = 0;
+    if (!value[i].IsScalar() || !YAML::convert<std::int64_t>::decode(value[i], x) || x < min ||
+        x > max) {
+      Fail(full_path, value[i], expected);
+    }
+    out.push_back(x);
+  }
+  return out;
+}
+
 bool ConfigNode::Bool(std::string_view key) const {
   std::string full_path;
   const YAML::Node value = Value(key, &full_path);

@@ -112,6 +112,17 @@ void InProcessCanNetwork::Pump() {
   }
 }
 
+std::int64_t InProcessCanNetwork::IdleAtNs() const {
+  std::int64_t t = std::max(bus_free_ns_, clock_->NowNs());
+  for (const auto& node : nodes_) {
+    const InProcessCanNode::Ring& tx = node->tx_;
+    for (std::size_t i = 0; i < tx.size; ++i) {
+      t += WorstCaseFrameTimeNs(tx.slots[(tx.head + i) % tx.slots.size()].frame, options_.rates);
+    }
+  }
+  return t;
+}
+
 void InProcessCanNetwork::SetBusOff(bool bus_off) {
   if (bus_off == bus_off_) return;
   bus_off_ = bus_off;

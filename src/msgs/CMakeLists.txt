@@ -4,11 +4,13 @@
 find_package(fastrtps REQUIRED)
 
 set(ace_msgs_idl BallState BallContact TruthBall TruthRobot TruthEvent BallPositionMeasurement
-                  SpinMeasurement TriangulatedBall TrackedBall FrameTiming)
+                  SpinMeasurement TriangulatedBall TrackedBall FrameTiming RobotState
+                  CanDiagnostics Command)
 set(gen_dir ${CMAKE_BINARY_DIR}/generated/ace/msgs)
 file(MAKE_DIRECTORY ${gen_dir})
 
 set(gen_sources)
+set(gen_pubsub_sources)
 set(schema_entries "")
 foreach(type IN LISTS ace_msgs_idl)
   set(idl ${CMAKE_CURRENT_SOURCE_DIR}/${type}.idl)
@@ -21,6 +23,9 @@ foreach(type IN LISTS ace_msgs_idl)
     COMMENT "fastddsgen ${type}.idl"
     VERBATIM)
   list(APPEND gen_sources ${gen_dir}/${type}.cxx)
+  list(APPEND gen_pubsub_sources ${gen_dir}/${type}PubSubTypes.cxx)
+  set_property(SOURCE ${gen_dir}/${type}PubSubTypes.cxx APPEND PROPERTY OBJECT_DEPENDS
+               ${gen_dir}/${type}PubSubTypes.h)
   set_property(SOURCE ${gen_dir}/${type}.cxx APPEND PROPERTY OBJECT_DEPENDS ${gen_dir}/${type}.h)
   file(READ ${idl} idl_text)
   string(APPEND schema_entries
@@ -39,3 +44,9 @@ target_include_directories(ace_msgs SYSTEM PUBLIC ${fastrtps_includes})
 target_link_libraries(ace_msgs PUBLIC fastcdr)
 target_link_libraries(ace_msgs PRIVATE ace_sanitizer_flags)
 set_target_properties(ace_msgs PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# The DDS type support of the same messages (Fast DDS's TopicDataType per type), for the daemon's
+# telemetry and commands and `ace-tool dds`.
+add_library(ace_msgs_dds STATIC ${gen_pubsub_sources})
+target_link_libraries(ace_msgs_dds PUBLIC ace_msgs fastrtps)
+target_link_libraries(ace_msgs_dds PRIVATE ace_sanitizer_flags)

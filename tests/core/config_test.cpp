@@ -22,6 +22,7 @@ constexpr const char* kBase = R"(section:
   name: ball
   flag: true
   g: [0.0, 0.0, -9.81]
+  cpus: [1, 3]
   inner:
     mode: zstd
 )";
@@ -52,6 +53,19 @@ TEST(ConfigDocument, ReadsTypedValues) {
   EXPECT_TRUE(section.Bool("flag"));
   EXPECT_EQ(section.Vector3("g", NumberRange::Closed(-10, 10))[2], -9.81);
   EXPECT_EQ(section.Child("inner").Choice("mode", {"zstd", "none"}), "zstd");
+  EXPECT_EQ(section.IntegerList("cpus", 0, 7), (std::vector<std::int64_t>{1, 3}));
+}
+
+TEST(ConfigDocument, IntegerListsAreCheckedElementByElement) {
+  ConfigDocument doc = ConfigDocument::FromText(kBase, "base.yaml");
+  doc.Set("section.cpus=[]");
+  EXPECT_TRUE(doc.Root().Child("section").IntegerList("cpus", 0, 7).empty());
+  doc.Set("section.cpus=[1, 9]");
+  EXPECT_THAT(
+      ErrorOf([&] { doc.Root().Child("section").IntegerList("cpus", 0, 7); }),
+      AllOf(HasSubstr("section.cpus"), HasSubstr("a list of integers in [0, 7]"), HasSubstr("9")));
+  EXPECT_THAT(ErrorOf([&] { doc.Root().Child("section").IntegerList("name", 0, 7); }),
+              HasSubstr("a list of integers"));
 }
 
 TEST(ConfigDocument, MergeOverridesOnlyTheGivenKeys) {

@@ -11,6 +11,7 @@
 #include "ace/app/config.hpp"
 #include "bench_command.hpp"
 #include "calib_command.hpp"
+#include "dds_command.hpp"
 #include "demo_command.hpp"
 #include "json_input.hpp"
 #include "log_command.hpp"
@@ -64,6 +65,26 @@ int main(int argc, char** argv) {
   CLI::App* cat = log->add_subcommand("cat", "one JSON object per message");
   cat->add_option("file", log_file, "MCAP file")->required();
   cat->add_option("--topic", topic, "only this topic");
+
+  CLI::App* dds = cli.add_subcommand("dds", "ace-controller's telemetry and commands (Fast DDS)");
+  dds->require_subcommand(1);
+  int dds_domain = -1;
+  double dds_timeout = 5.0;
+  int dds_count = 0;
+  std::string dds_topic;
+  std::string dds_kind;
+  std::string dds_policy;
+  CLI::App* dds_echo = dds->add_subcommand("echo", "print a topic's samples as JSON lines");
+  dds_echo->add_option("topic", dds_topic, "/robot/state, /diagnostics/can or /command/result")
+      ->required();
+  dds_echo->add_option("--count", dds_count, "stop after this many samples (0 = no limit)");
+  CLI::App* dds_send = dds->add_subcommand("send-command", "send ace-controller a command");
+  dds_send->add_option("kind", dds_kind, "arm, disarm, stop, select-policy or serve")->required();
+  dds_send->add_option("--policy", dds_policy, "select-policy: the policy's name");
+  for (CLI::App* sub : {dds_echo, dds_send}) {
+    sub->add_option("--domain", dds_domain, "DDS domain id (default: daemon.telemetry.domain)");
+    sub->add_option("--timeout", dds_timeout, "give up after this many seconds without a sample");
+  }
 
   CLI::App* config = cli.add_subcommand("config", "the resolved configuration");
   config->require_subcommand(1);
@@ -204,6 +225,11 @@ int main(int argc, char** argv) {
     if (*eval_perception)
       return tool::RunEvalPerception(eval_file, eval_plane_x, eval_band, eval_converged, std::cout);
     if (*cat) return tool::RunLogCat(log_file, topic, std::cout);
+    if (*dds) {
+      const int domain = dds_domain >= 0 ? dds_domain : resolved.daemon.telemetry_domain;
+      if (*dds_echo) return tool::RunDdsEcho(domain, dds_topic, dds_count, dds_timeout, std::cout);
+      return tool::RunDdsSendCommand(domain, dds_kind, dds_policy, dds_timeout, std::cout);
+    }
     if (*config) {
       if (*dump) std::cout << document.Dump() << '\n';
       return 0;

@@ -4,7 +4,10 @@
 #include <BallContact.h>
 #include <BallPositionMeasurement.h>
 #include <BallState.h>
+#include <CanDiagnostics.h>
+#include <Command.h>
 #include <FrameTiming.h>
+#include <RobotState.h>
 #include <SpinMeasurement.h>
 #include <TrackedBall.h>
 #include <TriangulatedBall.h>
@@ -137,6 +140,67 @@ nlohmann::json ToJson(const msgs::FrameTiming& m) {
           {"processing_ns", m.processing_ns()}};
 }
 
+nlohmann::json ToJson(const msgs::RobotState& m) {
+  return {{"stamp_ns", m.stamp_ns()},
+          {"cycle", m.cycle()},
+          {"q", m.q()},
+          {"qd", m.qd()},
+          {"q_cmd", m.q_cmd()},
+          {"qd_cmd", m.qd_cmd()},
+          {"drive_state", m.drive_state()},
+          {"motion", m.motion()}};
+}
+
+nlohmann::json ToJson(const msgs::CanBusStatus& b) {
+  return {{"name", b.name()},
+          {"phase", b.phase()},
+          {"bus_state", b.bus_state()},
+          {"fault_kind", b.fault_kind()},
+          {"fault_drive", b.fault_drive()},
+          {"fault_code", b.fault_code()},
+          {"load", b.load()},
+          {"tx_frames", b.tx_frames()},
+          {"rx_frames", b.rx_frames()},
+          {"tx_queue_full", b.tx_queue_full()},
+          {"rx_overflows", b.rx_overflows()},
+          {"error_frames", b.error_frames()},
+          {"unexpected_frames", b.unexpected_frames()},
+          {"malformed_frames", b.malformed_frames()},
+          {"emergencies", b.emergencies()},
+          {"missed_feedback", b.missed_feedback()}};
+}
+
+nlohmann::json ToJson(const msgs::CanDiagnostics& m) {
+  nlohmann::json buses = nlohmann::json::array();
+  for (const msgs::CanBusStatus& b : m.buses())
+    buses.push_back(ToJson(b));
+  return {{"stamp_ns", m.stamp_ns()},
+          {"cycles", m.cycles()},
+          {"missed_cycles", m.missed_cycles()},
+          {"wake_latency_p50_ns", m.wake_latency_p50_ns()},
+          {"wake_latency_p99_ns", m.wake_latency_p99_ns()},
+          {"wake_latency_max_ns", m.wake_latency_max_ns()},
+          {"period_min_ns", m.period_min_ns()},
+          {"period_p50_ns", m.period_p50_ns()},
+          {"period_p99_ns", m.period_p99_ns()},
+          {"period_max_ns", m.period_max_ns()},
+          {"histogram_bin_ns", m.histogram_bin_ns()},
+          {"wake_latency_histogram", m.wake_latency_histogram()},
+          {"period_histogram", m.period_histogram()},
+          {"recorder_drops", m.recorder_drops()},
+          {"rejected_setpoints", m.rejected_setpoints()},
+          {"rejected_commands", m.rejected_commands()},
+          {"buses", buses}};
+}
+
+nlohmann::json ToJson(const msgs::CommandResult& m) {
+  return {{"id", m.id()},
+          {"kind", m.kind()},
+          {"accepted", m.accepted()},
+          {"reason", m.reason()},
+          {"motion", m.motion()}};
+}
+
 template <class Message>
 nlohmann::json Decode(std::span<const std::byte> data) {
   Message message;
@@ -161,6 +225,9 @@ std::optional<nlohmann::json> DecodeMessageJson(std::string_view schema_name,
   if (schema_name == "ace::msgs::TriangulatedBall") return Decode<msgs::TriangulatedBall>(data);
   if (schema_name == "ace::msgs::TrackedBall") return Decode<msgs::TrackedBall>(data);
   if (schema_name == "ace::msgs::FrameTiming") return Decode<msgs::FrameTiming>(data);
+  if (schema_name == "ace::msgs::RobotState") return Decode<msgs::RobotState>(data);
+  if (schema_name == "ace::msgs::CanDiagnostics") return Decode<msgs::CanDiagnostics>(data);
+  if (schema_name == "ace::msgs::CommandResult") return Decode<msgs::CommandResult>(data);
   return std::nullopt;
 }
 

@@ -9,6 +9,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ace/app/daemon_config.hpp"
 #include "ace/core/config.hpp"
 #include "ace/io/mcap_writer.hpp"
 #include "ace/perception/ball_pipeline.hpp"
@@ -47,6 +48,7 @@ struct AceConfig {
   perception::PerceptionConfig perception;  // the rig and the ball pipeline
   io::McapWriterOptions log;
   DemoConfig demo;
+  DaemonConfig daemon;        // ace-controller
   std::string resolved_yaml;  // the merged document, recorded in logs
 };
 

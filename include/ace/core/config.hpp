@@ -88,6 +88,9 @@ class ConfigNode {
   ConfigNode Child(std::string_view key) const;
   double Number(std::string_view key, const NumberRange& range, std::string_view unit = {}) const;
   std::int64_t Integer(std::string_view key, std::int64_t min, std::int64_t max) const;
+  // A list of integers, each in [min, max] (an empty list is allowed).
+  std::vector<std::int64_t> IntegerList(std::string_view key, std::int64_t min,
+                                        std::int64_t max) const;
   bool Bool(std::string_view key) const;
   std::string String(std::string_view key) const;
   // One of `choices`, e.g. {"zstd", "none"}.

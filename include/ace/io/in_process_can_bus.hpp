@@ -79,6 +79,9 @@ class InProcessCanNetwork {
   // Sends what the bus would have sent by now. Read() and Write() call it; a test can too.
   void Pump();
 
+  // When the frames queued now will all have been sent, at the earliest (worst-case lengths).
+  std::int64_t IdleAtNs() const;
+
   // Takes the bus out of service (every node sees kBusOff) or brings it back, for tests and
   // the simulator's fault injection.
   void SetBusOff(bool bus_off);

@@ -1,0 +1,41 @@
+// The daemon's recorder: drains the CAN thread's queues (robot state every cycle, timing and bus
+// diagnostics) into an MCAP log, on its own non-real-time thread. The log's chunks are closed
+// and flushed as they fill, so a killed daemon leaves a log readable to its last full chunk.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "ace/app/can_cycle.hpp"
+#include "ace/io/mcap_writer.hpp"
+
+namespace ace::app {
+
+inline constexpr std::string_view kRobotStateTopic = "/robot/state";
+inline constexpr std::string_view kCanDiagnosticsTopic = "/diagnostics/can";
+
+class ControllerRecorder {
+ public:
+  // Opens the log and records the resolved configuration as metadata. Throws
+  // std::runtime_error naming the path.
+  ControllerRecorder(const std::filesystem::path& path, const io::McapWriterOptions& options,
+                     const std::string& resolved_yaml, const std::vector<std::string>& bus_names);
+
+  // Writes everything the queues hold now; returns the messages written.
+  std::size_t Drain(CanCycle& cycle);
+  void Close() { writer_.Close(); }
+  std::uint64_t written() const { return written_; }
+
+ private:
+  io::McapWriter writer_;
+  std::vector<std::string> bus_names_;
+  std::uint16_t robot_channel_ = 0;
+  std::uint16_t diagnostics_channel_ = 0;
+  std::vector<std::byte> buffer_;
+  std::uint64_t written_ = 0;
+};
+
+}  // namespace ace::app

@@ -1,0 +1,97 @@
+// ace-controller's process: builds the CAN cycle (buses, masters, simulated drives in sim mode),
+// starts one thread per job with the priorities, CPUs and memory locking of the configuration,
+// tells systemd READY=1 once every bus is configured and WATCHDOG=1 while every thread's
+// heartbeat is fresh, and on a stop request brings the robot to a controlled stop, disables the
+// drives and flushes the log before the threads end. docs/operations.md.
+//
+// Threads: `can` (the 1 kHz CanCycle on absolute deadlines), `supervisor` (heartbeats,
+// watchdog, status lines), `recorder` (MCAP, when recording), `telemetry` (Fast DDS, when
+// enabled). The caller's thread waits for
+// signals (tools/controller/main.cpp) and calls RequestStop().
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ace/app/can_cycle.hpp"
+#include "ace/app/config.hpp"
+#include "ace/app/controller_recorder.hpp"
+#include "ace/app/controller_telemetry.hpp"
+#include "ace/app/supervisor.hpp"
+#include "ace/core/clock.hpp"
+
+namespace ace::app {
+
+struct DaemonOptions {
+  std::optional<std::filesystem::path> record;  // --record
+};
+
+// What a run did, for the summary line and for tests.
+struct DaemonSummary {
+  std::uint64_t cycles = 0;
+  std::uint64_t missed_cycles = 0;
+  std::int64_t wake_p50_ns = 0, wake_p99_ns = 0, wake_max_ns = 0;
+  std::int64_t period_p50_ns = 0, period_p99_ns = 0, period_min_ns = 0, period_max_ns = 0;
+  std::uint64_t recorded = 0;
+  std::uint64_t dropped = 0;
+  bool startup_failed = false;
+  std::string fault;  // the first fault of any bus, "" if none
+};
+
+class Daemon {
+ public:
+  Daemon(const AceConfig& config, DaemonOptions options, core::Clock& clock);
+  ~Daemon();
+
+  // Locks memory and starts the threads. Returns the real-time set-up steps that failed, one
+  // line each (empty when all succeeded): the caller prints them as one warning.
+  std::vector<std::string> Start();
+
+  // From any thread (the signal-waiting one): controlled stop, then the threads end.
+  void RequestStop();
+  // True once the threads have ended (stop completed, or start-up failed).
+  bool Finished() const { return finished_.load(std::memory_order_acquire); }
+  // Joins the threads; then the summary is final.
+  DaemonSummary Join();
+
+  CanCycle& can_cycle() { return *cycle_; }
+
+ private:
+  void CanThread();
+  void SupervisorThread();
+  void RecorderThread();
+  void TelemetryThread();
+
+  AceConfig config_;
+  DaemonOptions options_;
+  core::Clock* clock_;
+  std::unique_ptr<CanCycle> cycle_;
+  std::unique_ptr<ControllerRecorder> recorder_;
+  std::unique_ptr<ControllerTelemetry> telemetry_;
+  Supervisor supervisor_;
+  Heartbeat* can_heartbeat_ = nullptr;
+  Heartbeat* recorder_heartbeat_ = nullptr;
+  Heartbeat* telemetry_heartbeat_ = nullptr;
+  std::atomic<bool> stop_requested_{false};
+  std::atomic<bool> ready_{false};  // every bus configured once
+  std::atomic<bool> can_done_{false};
+  std::atomic<bool> recorder_done_{false};
+  std::atomic<bool> telemetry_done_{false};
+  std::atomic<bool> finished_{false};
+  std::vector<std::thread> threads_;
+  std::vector<std::string> warnings_;
+  std::atomic<int> threads_set_up_{0};
+  // Whole-run timing, written by the can thread, read after Join().
+  core::DurationHistogram run_wake_latency_;
+  core::DurationHistogram run_period_;
+  DaemonSummary summary_;
+  std::string summary_fault_;  // written by the supervisor thread
+};
+
+}  // namespace ace::app

@@ -1,0 +1,71 @@
+// The `daemon` section of the configuration: ace-controller's mode, threads, CAN buses and
+// drives, supervisor and recorder (docs/configuration.md, docs/operations.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "ace/core/config.hpp"
+#include "ace/io/cia402_master.hpp"
+#include "ace/robot/joint_dynamics.hpp"
+
+namespace ace::app {
+
+enum class DaemonMode { kLive, kSim };
+
+struct ThreadConfig {
+  int priority = 0;       // SCHED_FIFO 1..99; 0 = SCHED_OTHER
+  std::vector<int> cpus;  // empty = any
+};
+
+struct CanBusConfig {
+  std::string name;       // the key in daemon.can.buses
+  std::string interface;  // SocketCAN interface (live mode)
+  io::CanBitRates rates;
+  bool fd = false;
+};
+
+struct DriveConfig {
+  std::string joint;
+  std::size_t bus = 0;  // index into DaemonConfig::buses
+  std::uint8_t node = 1;
+  double counts_per_unit = 1.0;
+  bool velocity_offset = false;
+};
+
+struct DaemonConfig {
+  DaemonMode mode = DaemonMode::kSim;
+  bool lock_memory = true;
+  bool arm_on_start = false;
+  double diagnostics_period = 0.1;  // [s]
+  ThreadConfig can_thread;
+  ThreadConfig supervisor_thread;
+  ThreadConfig recorder_thread;
+  double supervisor_period = 0.02;  // [s]
+  double stale_after = 0.1;         // [s]
+  std::size_t recorder_queue = 4096;
+  ThreadConfig telemetry_thread;
+  bool telemetry = true;
+  int telemetry_domain = 0;
+  double telemetry_period = 0.01;  // [s]
+  double cycle = 1e-3;             // [s]
+  double max_bus_load = 0.7;
+  double boot_timeout = 2.0;  // [s]
+  double sdo_timeout = 0.05;  // [s]
+  int heartbeat_ms = 100;
+  double heartbeat_timeout = 0.35;  // [s]
+  int max_missed_feedback = 10;
+  std::vector<CanBusConfig> buses;
+  std::vector<DriveConfig> drives;  // in the robot's joint order
+};
+
+// Reads the `daemon` section; the drives must name the joints of `joints`, in their order.
+// Throws core::ConfigError naming the key and what was expected.
+DaemonConfig ParseDaemonConfig(const core::ConfigNode& section,
+                               const robot::JointDynamicsConfig& joints);
+
+// The master options of bus `bus` (its drives, timing, load limit).
+io::Cia402MasterOptions MasterOptions(const DaemonConfig& config, std::size_t bus);
+
+}  // namespace ace::app

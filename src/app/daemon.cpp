@@ -1,0 +1,254 @@
+#include "ace/app/daemon.hpp"
+
+#include <cstdio>
+#include <mutex>
+
+#include "ace/core/periodic_timer.hpp"
+#include "ace/core/realtime.hpp"
+
+namespace ace::app {
+namespace {
+
+constexpr std::int64_t kBinNs = 1000;
+constexpr int kRunBins = 4096;
+constexpr std::size_t kCanStackPrefault = 256 * 1024;
+
+std::mutex warnings_mutex;  // start-up only: threads append their set-up failures
+
+std::int64_t Ns(double seconds) {
+  return std::llround(seconds * 1e9);
+}
+
+}  // namespace
+
+Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& clock)
+    : config_(config),
+      options_(std::move(options)),
+      clock_(&clock),
+      cycle_(std::make_unique<CanCycle>(config_, clock)),
+      supervisor_(Ns(config.daemon.stale_after)),
+      run_wake_latency_(0, kBinNs, kRunBins),
+      run_period_(0, kBinNs, kRunBins) {
+  if (options_.record) {
+    std::vector<std::string> names;
+    for (const CanBusConfig& b : config_.daemon.buses)
+      names.push_back(b.name);
+    recorder_ = std::make_unique<ControllerRecorder>(*options_.record, config_.log,
+                                                     config_.resolved_yaml, names);
+  }
+  if (config_.daemon.telemetry) {
+    std::vector<std::string> names;
+    for (std::size_t b = 0; b < cycle_->buses(); ++b) {
+      names.push_back(cycle_->master(b).options().bus_name);
+    }
+    telemetry_ =
+        std::make_unique<ControllerTelemetry>(config_.daemon.telemetry_domain, *cycle_, names);
+  }
+  cycle_->EnableRecording(recorder_ != nullptr);
+  can_heartbeat_ = &supervisor_.Register("can");
+  if (recorder_) recorder_heartbeat_ = &supervisor_.Register("recorder");
+  if (telemetry_) telemetry_heartbeat_ = &supervisor_.Register("telemetry");
+}
+
+Daemon::~Daemon() {
+  RequestStop();
+  for (std::thread& t : threads_) {
+    if (t.joinable()) t.join();
+  }
+}
+
+std::vector<std::string> Daemon::Start() {
+  if (config_.daemon.lock_memory) {
+    const core::RealtimeResult locked = core::LockMemory();
+    if (!locked.ok) warnings_.push_back(locked.message);
+  }
+  auto set_up = [this](const char* name, const ThreadConfig& t, std::size_t prefault) {
+    core::NameCurrentThread(std::string("ace-") + name);
+    std::vector<std::string> failed;
+    const core::RealtimeResult priority = core::SetCurrentThreadPriority(t.priority);
+    if (!priority.ok) failed.push_back(std::string(name) + " thread: " + priority.message);
+    const core::RealtimeResult pinned = core::PinCurrentThread(t.cpus);
+    if (!pinned.ok) failed.push_back(std::string(name) + " thread: " + pinned.message);
+    if (prefault > 0) core::PrefaultStack(prefault);
+    {
+      const std::lock_guard<std::mutex> lock(warnings_mutex);
+      warnings_.insert(warnings_.end(), failed.begin(), failed.end());
+    }
+    threads_set_up_.fetch_add(1, std::memory_order_acq_rel);
+  };
+  const DaemonConfig& d = config_.daemon;
+  int expected = 2;
+  threads_.emplace_back([this, set_up, &d] {
+    set_up("can", d.can_thread, kCanStackPrefault);
+    CanThread();
+  });
+  threads_.emplace_back([this, set_up, &d] {
+    set_up("supervisor", d.supervisor_thread, 0);
+    SupervisorThread();
+  });
+  if (recorder_) {
+    ++expected;
+    threads_.emplace_back([this, set_up, &d] {
+      set_up("recorder", d.recorder_thread, 0);
+      RecorderThread();
+    });
+  }
+  if (telemetry_) {
+    ++expected;
+    threads_.emplace_back([this, set_up, &d] {
+      set_up("telemetry", d.telemetry_thread, 0);
+      TelemetryThread();
+    });
+  }
+  while (threads_set_up_.load(std::memory_order_acquire) < expected)
+    std::this_thread::yield();
+  const std::lock_guard<std::mutex> lock(warnings_mutex);
+  return warnings_;
+}
+
+void Daemon::RequestStop() {
+  stop_requested_.store(true, std::memory_order_release);
+}
+
+void Daemon::CanThread() {
+  const std::int64_t period = Ns(config_.daemon.cycle);
+  core::PeriodicTimer timer(*clock_, period, clock_->NowNs() + period);
+  bool stop_sent = false;
+  bool was_running = false;
+  std::int64_t last_wake = -1;
+  for (;;) {
+    const core::PeriodicTick tick = timer.WaitNext();
+    can_heartbeat_->Beat(tick.wake_ns);
+    run_wake_latency_.Record(tick.wake_latency_ns());
+    if (last_wake >= 0) run_period_.Record(tick.wake_ns - last_wake);
+    last_wake = tick.wake_ns;
+    if (!stop_sent && stop_requested_.load(std::memory_order_acquire)) {
+      cycle_->Command(MotionCommand::kStop);
+      stop_sent = true;
+    }
+    cycle_->Run(tick);
+    bool all_running = true;
+    bool start_up_fault = false;
+    for (std::size_t b = 0; b < cycle_->buses(); ++b) {
+      const io::Cia402Phase phase = cycle_->master(b).phase();
+      all_running = all_running && phase == io::Cia402Phase::kRunning;
+      start_up_fault = start_up_fault || (phase == io::Cia402Phase::kFault && !was_running);
+    }
+    if (all_running && !was_running) {
+      was_running = true;
+      ready_.store(true, std::memory_order_release);
+    }
+    if (start_up_fault) {
+      summary_.startup_failed = true;
+      break;
+    }
+    if (cycle_->shutdown_done()) break;
+  }
+  summary_.cycles = static_cast<std::uint64_t>(timer.cycles_run());
+  summary_.missed_cycles = static_cast<std::uint64_t>(timer.missed_total());
+  can_done_.store(true, std::memory_order_release);
+}
+
+void Daemon::RecorderThread() {
+  const std::int64_t period = 5 * core::kNsPerMs;
+  for (;;) {
+    recorder_heartbeat_->Beat(clock_->NowNs());
+    const bool last = can_done_.load(std::memory_order_acquire);
+    recorder_->Drain(*cycle_);
+    if (last) break;
+    clock_->SleepUntil(clock_->NowNs() + period);
+  }
+  recorder_->Close();
+  recorder_done_.store(true, std::memory_order_release);
+}
+
+void Daemon::TelemetryThread() {
+  const std::int64_t period = Ns(config_.daemon.telemetry_period);
+  core::PeriodicTimer timer(*clock_, period, clock_->NowNs() + period);
+  for (;;) {
+    const core::PeriodicTick tick = timer.WaitNext();
+    telemetry_heartbeat_->Beat(tick.wake_ns);
+    const bool last = can_done_.load(std::memory_order_acquire);
+    telemetry_->Step(true);
+    if (last) break;
+  }
+  telemetry_done_.store(true, std::memory_order_release);
+}
+
+void Daemon::SupervisorThread() {
+  const std::int64_t period = Ns(config_.daemon.supervisor_period);
+  core::PeriodicTimer timer(*clock_, period, clock_->NowNs() + period);
+  bool ready_sent = false;
+  bool stopping_sent = false;
+  std::string last_stale;
+  Motion last_motion = Motion::kDisarmed;
+  std::string last_fault;
+  for (;;) {
+    timer.WaitNext();
+    const std::int64_t now = clock_->NowNs();
+    if (!ready_sent && ready_.load(std::memory_order_acquire)) {
+      ready_sent = true;
+      NotifyServiceManager("READY=1");
+      std::fprintf(stderr, "ace-controller: ready: %zu CAN bus(es) configured, %zu joints\n",
+                   cycle_->buses(), cycle_->joints());
+    }
+    if (!stopping_sent && stop_requested_.load(std::memory_order_acquire)) {
+      stopping_sent = true;
+      NotifyServiceManager("STOPPING=1");
+    }
+    const std::string stale = supervisor_.Stale(now);
+    if (stale.empty()) {
+      NotifyServiceManager("WATCHDOG=1");
+    } else if (stale != last_stale && ready_sent) {
+      std::fprintf(stderr, "ace-controller: stale heartbeat: %s (no WATCHDOG=1)\n", stale.c_str());
+    }
+    last_stale = stale;
+    const Motion motion = cycle_->motion();
+    if (motion != last_motion) {
+      std::fprintf(stderr, "ace-controller: motion: %s\n", ToString(motion));
+      last_motion = motion;
+    }
+    for (std::size_t b = 0; b < cycle_->buses(); ++b) {
+      const io::Cia402Fault& f = cycle_->master(b).fault();
+      if (f.kind == io::Cia402FaultKind::kNone) continue;
+      const std::string text =
+          cycle_->master(b).options().bus_name + ": " + io::ToString(f.kind) +
+          (f.drive >= 0
+               ? " (drive " +
+                     cycle_->master(b).options().drives[static_cast<std::size_t>(f.drive)].name +
+                     ")"
+               : std::string()) +
+          (f.code != 0 ? " code " + std::to_string(f.code) : std::string());
+      if (text != last_fault) {
+        std::fprintf(stderr, "ace-controller: fault: %s\n", text.c_str());
+        last_fault = text;
+        if (summary_fault_.empty()) summary_fault_ = text;
+      }
+    }
+    const bool recorder_finished = !recorder_ || recorder_done_.load(std::memory_order_acquire);
+    const bool telemetry_finished = !telemetry_ || telemetry_done_.load(std::memory_order_acquire);
+    if (can_done_.load(std::memory_order_acquire) && recorder_finished && telemetry_finished) {
+      break;
+    }
+  }
+  finished_.store(true, std::memory_order_release);
+}
+
+DaemonSummary Daemon::Join() {
+  for (std::thread& t : threads_) {
+    if (t.joinable()) t.join();
+  }
+  summary_.wake_p50_ns = run_wake_latency_.QuantileNs(0.5);
+  summary_.wake_p99_ns = run_wake_latency_.QuantileNs(0.99);
+  summary_.wake_max_ns = run_wake_latency_.max_ns();
+  summary_.period_p50_ns = run_period_.QuantileNs(0.5);
+  summary_.period_p99_ns = run_period_.QuantileNs(0.99);
+  summary_.period_min_ns = run_period_.min_ns();
+  summary_.period_max_ns = run_period_.max_ns();
+  summary_.recorded = recorder_ ? recorder_->written() : 0;
+  summary_.dropped = cycle_->dropped();
+  summary_.fault = summary_fault_;
+  return summary_;
+}
+
+}  // namespace ace::app

@@ -1,0 +1,181 @@
+#include "ace/app/daemon_config.hpp"
+
+#include <cmath>
+
+namespace ace::app {
+namespace {
+
+using core::ConfigError;
+using core::ConfigNode;
+using core::NumberRange;
+
+ThreadConfig ParseThread(const ConfigNode& node) {
+  ThreadConfig t;
+  t.priority = static_cast<int>(node.Integer("priority", 0, 99));
+  for (const std::int64_t cpu : node.IntegerList("cpus", 0, 1023)) {
+    t.cpus.push_back(static_cast<int>(cpu));
+  }
+  node.ExpectNoOtherKeys();
+  return t;
+}
+
+}  // namespace
+
+DaemonConfig ParseDaemonConfig(const ConfigNode& section,
+                               const robot::JointDynamicsConfig& joints) {
+  DaemonConfig c;
+  const std::string mode = section.Choice("mode", {"live", "sim", "replay"});
+  if (mode == "replay") {
+    throw ConfigError(section.path() +
+                      ".mode: replay is not built yet (issue 7); expected live or sim");
+  }
+  c.mode = mode == "live" ? DaemonMode::kLive : DaemonMode::kSim;
+  c.lock_memory = section.Bool("lock_memory");
+  c.arm_on_start = section.Bool("arm_on_start");
+  c.diagnostics_period = section.Number("diagnostics_period", NumberRange::Closed(1e-3, 10), "s");
+
+  const ConfigNode threads = section.Child("threads");
+  c.can_thread = ParseThread(threads.Child("can"));
+  c.supervisor_thread = ParseThread(threads.Child("supervisor"));
+  c.recorder_thread = ParseThread(threads.Child("recorder"));
+  c.telemetry_thread = ParseThread(threads.Child("telemetry"));
+  threads.ExpectNoOtherKeys();
+
+  const ConfigNode supervisor = section.Child("supervisor");
+  c.supervisor_period = supervisor.Number("period", NumberRange::Closed(1e-3, 10), "s");
+  c.stale_after = supervisor.Number("stale_after", NumberRange::Closed(1e-3, 60), "s");
+  supervisor.ExpectNoOtherKeys();
+  if (c.stale_after <= c.supervisor_period) {
+    throw ConfigError(supervisor.path() + ".stale_after: expected more than period (" +
+                      std::to_string(c.supervisor_period) + " s)");
+  }
+  const ConfigNode recorder = section.Child("recorder");
+  c.recorder_queue = static_cast<std::size_t>(recorder.Integer("queue", 16, 1 << 20));
+  recorder.ExpectNoOtherKeys();
+
+  const ConfigNode telemetry = section.Child("telemetry");
+  c.telemetry = telemetry.Bool("enabled");
+  c.telemetry_domain = static_cast<int>(telemetry.Integer("domain", 0, 232));
+  c.telemetry_period = telemetry.Number("period", NumberRange::Closed(1e-3, 10), "s");
+  telemetry.ExpectNoOtherKeys();
+
+  const ConfigNode can = section.Child("can");
+  c.cycle = can.Number("cycle", NumberRange::Closed(1e-3, 0.255), "s");
+  const double cycle_ms = c.cycle * 1e3;
+  if (std::abs(cycle_ms - std::round(cycle_ms)) > 1e-9) {
+    throw ConfigError(can.path() + ".cycle: expected a whole number of milliseconds (the " +
+                      "CiA 402 interpolation period 60C2h is set in ms), got " +
+                      std::to_string(c.cycle) + " s");
+  }
+  if (c.mode == DaemonMode::kSim && std::abs(c.cycle - joints.command_period) > 1e-12) {
+    throw ConfigError(can.path() + ".cycle: expected robot.joint_dynamics.command_period (" +
+                      std::to_string(joints.command_period) +
+                      " s) in sim mode: the simulated drives step their dynamics once per SYNC");
+  }
+  c.max_bus_load = can.Number("max_bus_load", NumberRange::Positive(1.0));
+  c.boot_timeout = can.Number("boot_timeout", NumberRange::Positive(60), "s");
+  c.sdo_timeout = can.Number("sdo_timeout", NumberRange::Positive(10), "s");
+  c.heartbeat_ms = static_cast<int>(can.Integer("heartbeat_ms", 1, 65535));
+  c.heartbeat_timeout = can.Number("heartbeat_timeout", NumberRange::Positive(60), "s");
+  if (c.heartbeat_timeout <= c.heartbeat_ms * 1e-3) {
+    throw ConfigError(can.path() + ".heartbeat_timeout: expected more than heartbeat_ms (" +
+                      std::to_string(c.heartbeat_ms) + " ms)");
+  }
+  c.max_missed_feedback = static_cast<int>(can.Integer("max_missed_feedback", 1, 1000));
+
+  const ConfigNode buses = can.Child("buses");
+  for (const std::string& name : buses.Keys()) {
+    const ConfigNode b = buses.Child(name);
+    CanBusConfig bus;
+    bus.name = name;
+    bus.interface = b.String("interface");
+    bus.rates.nominal_bps = b.Number("bitrate", NumberRange::Closed(10e3, 1e6), "bit/s");
+    bus.rates.data_bps = b.Number("data_bitrate", NumberRange::Closed(10e3, 10e6), "bit/s");
+    bus.fd = b.Bool("fd");
+    b.ExpectNoOtherKeys();
+    c.buses.push_back(std::move(bus));
+  }
+  buses.ExpectNoOtherKeys();
+
+  const ConfigNode drives = can.Child("drives");
+  const std::vector<std::string> names = drives.Keys();
+  if (names.size() != joints.joints.size()) {
+    throw ConfigError(drives.path() + ": expected one drive per joint of " +
+                      "robot.joint_dynamics (" + std::to_string(joints.joints.size()) + "), got " +
+                      std::to_string(names.size()));
+  }
+  for (std::size_t j = 0; j < names.size(); ++j) {
+    if (names[j] != joints.joints[j].name) {
+      throw ConfigError(drives.path() + "." + names[j] + ": expected the joint " +
+                        joints.joints[j].name + " here (drives in the robot's joint order)");
+    }
+    const ConfigNode d = drives.Child(names[j]);
+    DriveConfig drive;
+    drive.joint = names[j];
+    const std::string bus = d.String("bus");
+    bool found = false;
+    for (std::size_t b = 0; b < c.buses.size(); ++b) {
+      if (c.buses[b].name == bus) {
+        drive.bus = b;
+        found = true;
+      }
+    }
+    if (!found) {
+      throw ConfigError(d.path() + ".bus: expected one of the keys of " + buses.path() +
+                        ", got \"" + bus + "\"");
+    }
+    drive.node = static_cast<std::uint8_t>(d.Integer("node", 1, 127));
+    for (const DriveConfig& other : c.drives) {
+      if (other.bus == drive.bus && other.node == drive.node) {
+        throw ConfigError(d.path() + ".node: " + std::to_string(drive.node) +
+                          " is already the node of " + other.joint + " on bus " + bus);
+      }
+    }
+    drive.counts_per_unit = d.Number("counts_per_unit", NumberRange::Positive(1e9), "1/m or 1/rad");
+    drive.velocity_offset = d.Bool("velocity_offset");
+    d.ExpectNoOtherKeys();
+    c.drives.push_back(std::move(drive));
+  }
+  drives.ExpectNoOtherKeys();
+  can.ExpectNoOtherKeys();
+  section.ExpectNoOtherKeys();
+
+  // The bus-load check at start-up, here already, so that `config check` finds it too.
+  for (std::size_t b = 0; b < c.buses.size(); ++b) {
+    const io::Cia402MasterOptions options = MasterOptions(c, b);
+    if (options.drives.empty()) continue;
+    const double load = io::Cia402CycleLoad(options);
+    if (load > c.max_bus_load) {
+      throw ConfigError(buses.path() + "." + c.buses[b].name + ": its " +
+                        std::to_string(options.drives.size()) + " drives need " +
+                        std::to_string(static_cast<int>(std::lround(load * 100))) +
+                        " % of each cycle (worst case, docs/can.md); expected at most " +
+                        std::to_string(static_cast<int>(std::lround(c.max_bus_load * 100))) +
+                        " % (max_bus_load): spread the drives over more buses, use CAN FD " +
+                        "or a longer cycle");
+    }
+  }
+  return c;
+}
+
+io::Cia402MasterOptions MasterOptions(const DaemonConfig& config, std::size_t bus) {
+  io::Cia402MasterOptions o;
+  const CanBusConfig& b = config.buses[bus];
+  o.bus_name = b.name;
+  o.rates = b.rates;
+  o.fd = b.fd;
+  o.cycle_ns = std::llround(config.cycle * 1e9);
+  o.boot_timeout_ns = std::llround(config.boot_timeout * 1e9);
+  o.sdo_timeout_ns = std::llround(config.sdo_timeout * 1e9);
+  o.heartbeat_ms = static_cast<std::uint16_t>(config.heartbeat_ms);
+  o.heartbeat_timeout_ns = std::llround(config.heartbeat_timeout * 1e9);
+  o.max_missed_feedback = config.max_missed_feedback;
+  o.max_bus_load = config.max_bus_load;
+  for (const DriveConfig& d : config.drives) {
+    if (d.bus != bus) continue;
+    o.drives.push_back({d.joint, d.node, d.counts_per_unit, d.velocity_offset});
+  }
+  return o;
+}
+
+}  // namespace ace::app

@@ -1,0 +1,225 @@
+// ace-controller as systemd (or a user) runs it: in sim mode it arms, holds, stops by itself or on
+// SIGTERM with a controlled stop and the drives disabled, and leaves a log of every cycle; killed
+// with SIGKILL it leaves a log readable to its last chunk; configuration errors exit with 2.
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <RobotState.h>
+
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "ace/io/mcap_reader.hpp"
+#include "ace/msgs/cdr.hpp"
+#include "tool_runner.hpp"
+
+extern char** environ;
+
+namespace ace::test {
+namespace {
+
+const std::string kController = std::string(ACE_BINARY_DIR) + "/bin/ace-controller";
+
+// The robot states a log holds, in order.
+std::vector<msgs::RobotState> RobotStates(const std::filesystem::path& path,
+                                          io::McapReadReport* report = nullptr) {
+  io::McapReader reader(path);
+  std::vector<msgs::RobotState> states;
+  reader.ReadMessages(
+      [&](const io::McapMessage& m) {
+        msgs::RobotState s;
+        if (msgs::DecodeCdr(m.data, s)) states.push_back(s);
+      },
+      "/robot/state");
+  if (report != nullptr) *report = reader.report();
+  return states;
+}
+
+// A running ace-controller with its stderr going to a file.
+class Controller {
+ public:
+  explicit Controller(const std::vector<std::string>& args) {
+    err_ = TestDir() / ("controller_" + std::to_string(counter_++) + ".err");
+    std::vector<std::string> argv_text{kController};
+    argv_text.insert(argv_text.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (std::string& a : argv_text)
+      argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+    EXPECT_EQ(posix_spawn(&pid_, kController.c_str(), &actions, nullptr, argv.data(), environ), 0);
+    posix_spawn_file_actions_destroy(&actions);
+  }
+  ~Controller() {
+    if (pid_ > 0 && !reaped_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  // Waits until stderr contains `text`; false after `seconds`.
+  bool WaitFor(const std::string& text, double seconds) const {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < end) {
+      if (ReadText(err_).find(text) != std::string::npos) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+  void Signal(int signal) const { kill(pid_, signal); }
+  // The exit status, or -1 if it did not exit within `seconds` (or was killed by a signal).
+  int Wait(double seconds) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < end) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        reaped_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return -1;
+  }
+  std::string err() const { return ReadText(err_); }
+
+ private:
+  static inline int counter_ = 0;
+  std::filesystem::path err_;
+  pid_t pid_ = -1;
+  bool reaped_ = false;
+};
+
+void ExpectStoppedUnderControl(const std::vector<msgs::RobotState>& states) {
+  ASSERT_FALSE(states.empty());
+  // Every cycle is there, in order, without a gap the log could not explain: cycles skipped
+  // by an overrun are counted by the controller and show as a jump in the cycle index.
+  for (std::size_t k = 1; k < states.size(); ++k) {
+    ASSERT_GT(states[k].cycle(), states[k - 1].cycle());
+  }
+  bool armed = false;
+  for (const auto& s : states)
+    armed = armed || s.motion() == 2;
+  EXPECT_TRUE(armed);
+  const msgs::RobotState& last = states.back();
+  EXPECT_EQ(last.motion(), 0) << "the last state is disarmed";
+  ASSERT_EQ(last.drive_state().size(), 8u);
+  for (const std::uint8_t d : last.drive_state())
+    EXPECT_EQ(d, 1) << "switch on disabled";
+}
+
+TEST(ControllerCli, RunsInSimForItsDurationAndStopsUnderControl) {
+  const auto log = TestDir() / "controller_duration.mcap";
+  const ToolResult r = [&] {
+    ToolResult result;
+    const std::string command =
+        kController + " --duration 1.5 --arm --set daemon.telemetry.enabled=false" + " --record " +
+        log.string() + " > " + (TestDir() / "c.out").string() + " 2> " +
+        (TestDir() / "c.err").string();
+    const int raw = std::system(command.c_str());
+    result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    result.out = ReadText(TestDir() / "c.out");
+    result.err = ReadText(TestDir() / "c.err");
+    return result;
+  }();
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("cycles"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("wake-up latency p50"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("ready: 2 CAN bus(es) configured, 8 joints"), std::string::npos) << r.err;
+  io::McapReadReport report;
+  const auto states = RobotStates(log, &report);
+  EXPECT_TRUE(report.summary_valid);
+  EXPECT_GT(states.size(), 1300u);  // 1.5 s at 1 kHz, less start-up
+  ExpectStoppedUnderControl(states);
+}
+
+TEST(ControllerCli, SigtermBringsTheRobotToAControlledStop) {
+  const auto log = TestDir() / "controller_sigterm.mcap";
+  Controller controller(
+      {"--arm", "--record", log.string(), "--set", "daemon.telemetry.enabled=false"});
+  ASSERT_TRUE(controller.WaitFor("motion: armed", 20)) << controller.err();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  controller.Signal(SIGTERM);
+  EXPECT_EQ(controller.Wait(20), 0) << controller.err();
+  EXPECT_NE(controller.err().find("stopping (SIGTERM)"), std::string::npos);
+  io::McapReadReport report;
+  const auto states = RobotStates(log, &report);
+  EXPECT_TRUE(report.summary_valid);
+  ExpectStoppedUnderControl(states);
+}
+
+TEST(ControllerCli, AKilledControllerLeavesALogReadableToItsLastChunk) {
+  const auto log = TestDir() / "controller_killed.mcap";
+  // Small chunks, so that a second of running closes several.
+  Controller controller({"--arm", "--record", log.string(), "--set", "log.chunk_size=16384",
+                         "--set", "daemon.telemetry.enabled=false"});
+  ASSERT_TRUE(controller.WaitFor("motion: armed", 20)) << controller.err();
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  controller.Signal(SIGKILL);
+  EXPECT_EQ(controller.Wait(20), -1);
+  io::McapReadReport report;
+  const auto states = RobotStates(log, &report);
+  EXPECT_FALSE(report.summary_valid);
+  EXPECT_TRUE(report.truncated);
+  EXPECT_EQ(report.chunks_corrupt, 0u);
+  EXPECT_GT(report.chunks_read, 2u);
+  EXPECT_GT(states.size(), 200u);
+  for (std::size_t k = 1; k < states.size(); ++k)
+    ASSERT_GT(states[k].cycle(), states[k - 1].cycle());
+}
+
+TEST(ControllerCli, TelemetryAndCommandsOverDds) {
+  const std::string domain = std::to_string(150 + ::getpid() % 80);
+  Controller controller({"--arm", "--set", "daemon.telemetry.domain=" + domain});
+  ASSERT_TRUE(controller.WaitFor("motion: armed", 20)) << controller.err();
+  const ToolResult echo = RunTool("dds echo /robot/state --count 2 --domain " + domain);
+  ASSERT_EQ(echo.status, 0) << echo.out << echo.err;
+  EXPECT_NE(echo.out.find("\"topic\":\"/robot/state\""), std::string::npos) << echo.out;
+  EXPECT_NE(echo.out.find("\"motion\":2"), std::string::npos) << echo.out;
+  const ToolResult diagnostics = RunTool("dds echo /diagnostics/can --count 1 --domain " + domain);
+  EXPECT_EQ(diagnostics.status, 0);
+  EXPECT_NE(diagnostics.out.find("\"name\":\"can0\""), std::string::npos) << diagnostics.out;
+  // Arming an armed robot is refused, with the reason; disarming is obeyed.
+  const ToolResult arm = RunTool("dds send-command arm --domain " + domain);
+  EXPECT_EQ(arm.status, 1) << arm.out;
+  EXPECT_NE(arm.out.find("\"accepted\":false"), std::string::npos) << arm.out;
+  const ToolResult disarm = RunTool("dds send-command disarm --domain " + domain);
+  EXPECT_EQ(disarm.status, 0) << disarm.out;
+  EXPECT_TRUE(controller.WaitFor("motion: disarmed", 10)) << controller.err();
+  controller.Signal(SIGTERM);
+  EXPECT_EQ(controller.Wait(20), 0) << controller.err();
+  // Nobody in an empty domain: a clear answer, not a hang.
+  const ToolResult nobody = RunTool("dds send-command stop --timeout 1 --domain 231");
+  EXPECT_EQ(nobody.status, 1);
+  EXPECT_NE(nobody.out.find("no ace-controller"), std::string::npos) << nobody.out;
+}
+
+TEST(ControllerCli, ConfigurationErrorsExitWithTwoAndNameTheKey) {
+  const ToolResult bad = [] {
+    ToolResult result;
+    const int raw = std::system(
+        (kController + " --set daemon.can.cycle=0.0015 2> " + (TestDir() / "bad.err").string())
+            .c_str());
+    result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    result.err = ReadText(TestDir() / "bad.err");
+    return result;
+  }();
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("daemon.can.cycle"), std::string::npos) << bad.err;
+  const int replay = std::system(
+      (kController + " --mode replay 2> " + (TestDir() / "replay.err").string()).c_str());
+  EXPECT_EQ(WEXITSTATUS(replay), 2);
+  EXPECT_NE(ReadText(TestDir() / "replay.err").find("not built yet"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ace::test

@@ -1,0 +1,124 @@
+// ace-controller: the robot's real-time process (docs/operations.md).
+//
+//   ace-controller [--config FILE] [--mode live|sim|replay] [--log IN.mcap] [--record OUT.mcap]
+//                  [--set key=value]... [--duration S] [--arm]
+//
+// SIGTERM and SIGINT bring the robot to a controlled stop, disable the drives and flush the log.
+// Signals are taken synchronously by this thread (sigtimedwait), never in a handler, so that no
+// other thread is ever interrupted by one. Exit status: 0 after a stop, 1 when the start-up
+// failed (a bus or drive did not come up) or on another error, 2 for a configuration error.
+#include <pthread.h>
+#include <signal.h>
+
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "ace/app/config.hpp"
+#include "ace/app/daemon.hpp"
+#include "ace/core/clock.hpp"
+
+namespace {
+
+using namespace ace;
+
+void PrintSummary(const app::DaemonSummary& s) {
+  auto us = [](std::int64_t ns) { return static_cast<double>(ns) / 1e3; };
+  std::printf(
+      "ace-controller: %llu cycles, %llu missed; wake-up latency p50 %.0f us, p99 %.0f us, max "
+      "%.0f us; period p50 %.0f us, p99 %.0f us, min %.0f us, max %.0f us; recorded %llu, "
+      "dropped %llu%s%s\n",
+      static_cast<unsigned long long>(s.cycles), static_cast<unsigned long long>(s.missed_cycles),
+      us(s.wake_p50_ns), us(s.wake_p99_ns), us(s.wake_max_ns), us(s.period_p50_ns),
+      us(s.period_p99_ns), us(s.period_min_ns), us(s.period_max_ns),
+      static_cast<unsigned long long>(s.recorded), static_cast<unsigned long long>(s.dropped),
+      s.fault.empty() ? "" : "; first fault: ", s.fault.c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Before any thread exists, so that every thread inherits the mask and only this one takes them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  CLI::App cli{"Ace controller: the robot's real-time process"};
+  std::string config_file;
+  std::string mode;
+  std::string log_in;
+  std::string record;
+  std::vector<std::string> overrides;
+  double duration = 0.0;
+  bool arm = false;
+  cli.add_option("--config", config_file, "YAML file layered on the built-in config/default.yaml");
+  cli.add_option("--mode", mode, "live, sim or replay (default: daemon.mode)")
+      ->check(CLI::IsMember({"live", "sim", "replay"}));
+  cli.add_option("--log", log_in, "replay mode: the sensor log to replay");
+  cli.add_option("--record", record, "record the threads' messages to this MCAP file");
+  cli.add_option("--set", overrides, "override one value: key.path=value (repeatable)");
+  cli.add_option("--duration", duration, "stop by itself after this many seconds (0 = never)")
+      ->check(CLI::NonNegativeNumber);
+  cli.add_flag("--arm", arm, "enable the drives once they are configured (daemon.arm_on_start)");
+  CLI11_PARSE(cli, argc, argv);
+
+  try {
+    if (!mode.empty()) overrides.push_back("daemon.mode=" + mode);
+    if (arm) overrides.push_back("daemon.arm_on_start=true");
+    if (!log_in.empty() && mode != "replay") {
+      std::cerr << "ace-controller: --log is for --mode replay\n";
+      return 2;
+    }
+    const std::optional<std::filesystem::path> file =
+        config_file.empty() ? std::nullopt : std::optional<std::filesystem::path>(config_file);
+    const app::AceConfig config = app::LoadAceConfig(file, overrides);
+
+    app::DaemonOptions options;
+    if (!record.empty()) options.record = record;
+    core::MonotonicClock clock;
+    app::Daemon daemon(config, options, clock);
+    const std::vector<std::string> warnings = daemon.Start();
+    if (!warnings.empty()) {
+      std::string text;
+      for (const std::string& w : warnings)
+        text += (text.empty() ? "" : "; ") + w;
+      std::cerr << "ace-controller: warning: running without real-time guarantees: " << text
+                << '\n';
+    }
+    const std::int64_t end_ns =
+        duration > 0 ? clock.NowNs() + static_cast<std::int64_t>(duration * 1e9) : -1;
+    bool stopping = false;
+    while (!daemon.Finished()) {
+      const timespec wait{0, 50'000'000};
+      const int signal = sigtimedwait(&signals, nullptr, &wait);
+      const bool timed_out = end_ns >= 0 && clock.NowNs() >= end_ns;
+      if ((signal > 0 || timed_out) && !stopping) {
+        stopping = true;
+        std::cerr << "ace-controller: stopping ("
+                  << (signal > 0 ? (signal == SIGTERM ? "SIGTERM" : "SIGINT") : "duration")
+                  << ")\n";
+        daemon.RequestStop();
+      }
+    }
+    const app::DaemonSummary summary = daemon.Join();
+    PrintSummary(summary);
+    if (summary.startup_failed) {
+      std::cerr << "ace-controller: start-up failed: " << summary.fault << '\n';
+      return 1;
+    }
+  } catch (const core::ConfigError& e) {
+    std::cerr << "ace-controller: configuration error: " << e.what() << '\n';
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "ace-controller: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}
