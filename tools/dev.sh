@@ -25,6 +25,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   libopencv-dev libonnx-dev libprotobuf-dev libceres-dev
   liburdfdom-dev liborocos-kdl-dev libsystemd-dev rt-tests
+  qemu-system-x86 busybox-static cpio can-utils iproute2 xz-utils binutils
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

@@ -1,10 +1,9 @@
 // SocketCanBus on a real kernel CAN stack: a vcan interface (vcan0, or $ACE_VCAN). Where the
 // kernel has no CAN at all (these development machines: socket(PF_CAN) fails with EAFNOSUPPORT)
-// the only test that can run is the clear error; the others say why and skip. They run in the
-// VM with vcan0 of issue 8.
+// the only test that can run is the clear error; the others say why and skip. ctest's
+// CanVm.SocketCanOnAKernelWithVcan runs them all in a QEMU VM with Debian's own kernel
+// (tools/can_vm.sh).
 #include "ace/io/socket_can_bus.hpp"
-
-#include <net/if.h>
 
 #include <cstdlib>
 #include <ctime>
@@ -15,25 +14,10 @@
 
 #include <gtest/gtest.h>
 
+#include "vcan.hpp"
+
 namespace ace::io {
 namespace {
-
-std::string VcanName() {
-  const char* name = std::getenv("ACE_VCAN");
-  return name != nullptr ? name : "vcan0";
-}
-
-// Skips the calling test unless SocketCAN and the vcan interface are there.
-#define REQUIRE_VCAN()                                                                     \
-  do {                                                                                     \
-    if (!SocketCanAvailable()) {                                                           \
-      GTEST_SKIP() << "this kernel has no CAN (socket(PF_CAN) fails); run in the vcan VM"; \
-    }                                                                                      \
-    if (if_nametoindex(VcanName().c_str()) == 0) {                                         \
-      GTEST_SKIP() << "no interface " << VcanName()                                        \
-                   << " (ip link add dev vcan0 type vcan && ip link set up vcan0)";        \
-    }                                                                                      \
-  } while (false)
 
 std::int64_t MonotonicNs() {
   timespec ts{};
@@ -43,7 +27,7 @@ std::int64_t MonotonicNs() {
 
 SocketCanOptions Options(bool fd = false, std::vector<CanFilter> filters = {}) {
   SocketCanOptions options;
-  options.interface = VcanName();
+  options.interface = test::VcanName();
   options.fd = fd;
   options.filters = std::move(filters);
   return options;
@@ -87,7 +71,7 @@ TEST(SocketCanBus, OpeningFailsWithTheCauseNamed) {
 }
 
 TEST(SocketCanBus, ClassicFramesPassBetweenTwoSocketsWithKernelStamps) {
-  REQUIRE_VCAN();
+  ACE_REQUIRE_VCAN();
   SocketCanBus tx(Options());
   SocketCanBus rx(Options());
   const std::int64_t before = MonotonicNs();
@@ -114,7 +98,7 @@ TEST(SocketCanBus, ClassicFramesPassBetweenTwoSocketsWithKernelStamps) {
 }
 
 TEST(SocketCanBus, FdFramesNeedAnFdSocket) {
-  REQUIRE_VCAN();
+  ACE_REQUIRE_VCAN();
   SocketCanBus classic(Options());
   CanFrame f = Frame(0x123, 64);
   f.fd = true;
@@ -132,7 +116,7 @@ TEST(SocketCanBus, FdFramesNeedAnFdSocket) {
 }
 
 TEST(SocketCanBus, FiltersPassOnlyTheMatchingIdentifiers) {
-  REQUIRE_VCAN();
+  ACE_REQUIRE_VCAN();
   SocketCanBus tx(Options());
   // TPDO1 of nodes 1..127 (0x181..0x1FF): id 0x180 under mask 0x780.
   SocketCanBus rx(Options(false, {{0x180, 0x780, false}}));
@@ -145,6 +129,35 @@ TEST(SocketCanBus, FiltersPassOnlyTheMatchingIdentifiers) {
   ASSERT_EQ(ReadWithin(rx, got), CanStatus::kOk);
   EXPECT_EQ(got.id, 0x1FFu);
   EXPECT_EQ(ReadWithin(rx, got, 1000), CanStatus::kEmpty);
+}
+
+TEST(SocketCanBus, AReceiverThatFallsBehindCountsTheKernelsDrops) {
+  ACE_REQUIRE_VCAN();
+  SocketCanBus tx(Options());
+  SocketCanOptions small = Options();
+  small.receive_buffer_bytes = 4096;  // the kernel doubles it and keeps a minimum: a few frames
+  SocketCanBus rx(small);
+  int refused = 0;
+  for (int i = 0; i < 2000; ++i) {
+    if (tx.Write(Frame(0x300, 8)) != CanStatus::kOk) ++refused;
+  }
+  CanFrame got;
+  int read = 0;
+  while (rx.Read(got) == CanStatus::kOk)
+    ++read;
+  EXPECT_GT(read, 0);
+  EXPECT_LT(read, 2000);
+  // The kernel stamps a frame with the socket's drop count when it queues it (SO_RXQ_OVFL), so
+  // the drops after the last queued frame show on the next one.
+  ASSERT_EQ(tx.Write(Frame(0x301, 8)), CanStatus::kOk);
+  ASSERT_EQ(ReadWithin(rx, got), CanStatus::kOk);
+  EXPECT_EQ(got.id, 0x301u);
+  ++read;
+  // What the socket dropped is counted, not lost silently.
+  EXPECT_EQ(rx.counters().rx_overflows + static_cast<std::uint64_t>(read) +
+                static_cast<std::uint64_t>(refused),
+            2001u);
+  EXPECT_EQ(tx.counters().tx_frames + tx.counters().tx_queue_full, 2001u);
 }
 
 }  // namespace
