@@ -35,11 +35,11 @@ target_include_directories(ace_tool_commands PUBLIC ace_tool)
 target_link_libraries(ace_tool_commands PUBLIC ace_app ace_control nlohmann_json::nlohmann_json
                       PRIVATE ace_build_flags)
 
-add_executable(ace-tool ace_tool/main.cpp ace_tool/bench_command.cpp
+add_executable(ace-tool ace_tool/main.cpp ace_tool/bench_command.cpp dds_sanitizer_options.cpp
                $<TARGET_OBJECTS:ace_bench_cases>)
 target_include_directories(ace-tool PRIVATE bench)
 target_link_libraries(ace-tool PRIVATE ace_tool_commands ace_sim Ceres::ceres CLI11::CLI11
                       benchmark::benchmark ace_build_flags)
 
-add_executable(ace-controller controller/main.cpp)
+add_executable(ace-controller controller/main.cpp dds_sanitizer_options.cpp)
 target_link_libraries(ace-controller PRIVATE ace_app CLI11::CLI11 ace_build_flags)
