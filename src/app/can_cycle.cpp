@@ -10,6 +10,8 @@ namespace ace::app {
 namespace {
 
 constexpr std::int64_t kBinNs = 1000;
+// Arming walks each drive through three transitions, a cycle or two each: a second is plenty.
+constexpr std::int64_t kArmingTimeoutNs = 1'000'000'000;
 
 // Copies a histogram's bins up to the last non-empty one (the rest are zero).
 int CopyBins(const core::DurationHistogram& h, std::array<std::uint32_t, kHistogramBins>& out) {
@@ -110,7 +112,25 @@ CanCycle::CanCycle(const AceConfig& config, core::Clock& clock)
     }
     joints_.push_back(joint);
   }
-  if (d.arm_on_start) Command(MotionCommand::kArm);
+  arm_pending_ = d.arm_on_start;
+}
+
+void CanCycle::DiscardRecorded() {
+  RobotSample r;
+  while (robot_samples_.TryPop(r)) {
+  }
+  static thread_local DiagnosticsSample d;  // 16 kB: not on the stack
+  while (diagnostics_.TryPop(d)) {
+  }
+}
+
+io::Cia402Fault CanCycle::bus_fault(std::size_t bus) const {
+  const std::uint64_t word = bus_fault_[bus].load(std::memory_order_acquire);
+  io::Cia402Fault f;
+  f.kind = static_cast<io::Cia402FaultKind>(word & 0xFF);
+  f.drive = static_cast<int>((word >> 8) & 0xFF) - 1;
+  f.code = static_cast<std::uint32_t>(word >> 32);
+  return f;
 }
 
 sim::SimulatedCia402Drive* CanCycle::simulated_drive(std::size_t j) {
@@ -156,26 +176,62 @@ bool CanCycle::AnyBusFault() const {
   return false;
 }
 
+bool CanCycle::AllBusesRunning() const {
+  for (const Bus& bus : buses_) {
+    if (bus.master->phase() != io::Cia402Phase::kRunning) return false;
+  }
+  return true;
+}
+
+bool CanCycle::AnyDriveNotDisabled() const {
+  for (const Bus& bus : buses_) {
+    // A bus that is down cannot disable its drives; their own loss-of-SYNC handling does.
+    if (bus.master->phase() == io::Cia402Phase::kFault) continue;
+    for (std::size_t i = 0; i < bus.setpoints.size(); ++i) {
+      const io::cia402::State s = bus.master->feedback(i).state;
+      if (s != io::cia402::State::kSwitchOnDisabled &&
+          s != io::cia402::State::kNotReadyToSwitchOn && s != io::cia402::State::kFault) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
 void CanCycle::TakeCommand() {
-  const auto command = static_cast<MotionCommand>(command_.exchange(
+  auto command = static_cast<MotionCommand>(command_.exchange(
       static_cast<std::uint32_t>(MotionCommand::kNone), std::memory_order_acq_rel));
+  if (shutdown_flag_.load(std::memory_order_acquire) && !shutdown_requested_) {
+    command = MotionCommand::kStop;
+  }
+  // arm_on_start: once every bus is configured, never before (a bus failing its start-up must
+  // not leave another bus's drives enabled).
+  if (command == MotionCommand::kNone && arm_pending_ && AllBusesRunning()) {
+    arm_pending_ = false;
+    command = MotionCommand::kArm;
+  }
   const Motion m = motion();
   switch (command) {
     case MotionCommand::kNone:
       return;
     case MotionCommand::kArm:
-      if ((m != Motion::kDisarmed && m != Motion::kFault) || AnyBusFault() || shutdown_requested_) {
+      // Only from rest: every bus configured and running, no controlled stop still braking, no
+      // drive still being disabled.
+      if ((m != Motion::kDisarmed && m != Motion::kFault) || !AllBusesRunning() || braking_ ||
+          AnyDriveNotDisabled() || shutdown_requested_) {
         ++rejected_commands_;
         return;
       }
-      for (Bus& bus : buses_)
+      arming_since_ns_ = last_wake_ns_;
+      for (Bus& bus : buses_) {
         bus.master->RequestEnable(true);
-      braking_ = false;
+      }
       have_segment_ = false;  // a segment from before is stale
       motion_.store(Motion::kArming, std::memory_order_release);
       return;
     case MotionCommand::kStop:
       shutdown_requested_ = true;
+      arm_pending_ = false;
       [[fallthrough]];
     case MotionCommand::kDisarm:
       if (m == Motion::kArmed || m == Motion::kArming) {
@@ -213,14 +269,24 @@ void CanCycle::ComputeSetpoints(const core::PeriodicTick& tick) {
       if (moving) StartBraking();
     }
   }
+  if (sample < 0 && !braking_ && m == Motion::kArmed) {
+    // No sample for this cycle (a segment not begun yet, or none) while the joints move: a
+    // hold would be a velocity step. Stop under control instead.
+    bool moving = false;
+    for (const Joint& joint : joints_)
+      moving = moving || joint.qd_cmd != 0.0;
+    if (moving) StartBraking();
+  }
   if (sample >= 0) {
-    // The policy thread checks its plans; the CAN thread still refuses what no drive must get.
+    // The policy thread checks its plans; the CAN thread still refuses what no drive must get:
+    // values beyond the limits, and a jump from the last setpoint no velocity could make.
     for (std::size_t j = 0; j < joints_.size(); ++j) {
       const double q = segment.q[static_cast<std::size_t>(sample)][j];
       const double qd = segment.qd[static_cast<std::size_t>(sample)][j];
       const robot::JointLimit& l = joints_[j].limits;
+      const double max_step = 1.5 * l.velocity * period_s_;
       if (!std::isfinite(q) || !std::isfinite(qd) || q < l.position_min || q > l.position_max ||
-          std::abs(qd) > l.velocity) {
+          std::abs(qd) > l.velocity || std::abs(q - joints_[j].q_cmd) > max_step) {
         ++rejected_setpoints_;
         sample = -1;
         have_segment_ = false;
@@ -263,18 +329,24 @@ void CanCycle::UpdateMotion() {
   const Motion m = motion();
   bool drive_fault = false;
   bool all_enabled = !buses_.empty();
-  bool any_enabled = false;  // any drive not yet disabled (enabled, quick stop, switched on)
-  for (const Bus& bus : buses_) {
-    drive_fault = drive_fault || bus.master->fault().kind != io::Cia402FaultKind::kNone;
-    all_enabled = all_enabled && bus.master->AllOperationEnabled();
-    // A bus that is down cannot disable its drives; their own loss-of-SYNC handling does.
-    if (bus.master->phase() == io::Cia402Phase::kFault) continue;
-    for (std::size_t i = 0; i < bus.setpoints.size(); ++i) {
-      const io::cia402::State s = bus.master->feedback(i).state;
-      any_enabled = any_enabled ||
-                    (s != io::cia402::State::kSwitchOnDisabled &&
-                     s != io::cia402::State::kNotReadyToSwitchOn && s != io::cia402::State::kFault);
-    }
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    const io::Cia402Master& master = *buses_[b].master;
+    const io::Cia402Fault& f = master.fault();
+    drive_fault = drive_fault || f.kind != io::Cia402FaultKind::kNone;
+    all_enabled = all_enabled && master.AllOperationEnabled();
+    bus_fault_[b].store(static_cast<std::uint64_t>(f.kind) |
+                            static_cast<std::uint64_t>((f.drive + 1) & 0xFF) << 8 |
+                            static_cast<std::uint64_t>(f.code) << 32,
+                        std::memory_order_release);
+  }
+  // Any drive not yet disabled (enabled, quick stop, switched on).
+  const bool any_enabled = AnyDriveNotDisabled();
+  if (m == Motion::kArming && !all_enabled && last_wake_ns_ - arming_since_ns_ > kArmingTimeoutNs) {
+    // A drive that does not come up (a fault that will not reset): give up, stop the others.
+    ++arming_timeouts_;
+    StartBraking();
+    motion_.store(Motion::kFault, std::memory_order_release);
+    return;
   }
   if ((drive_fault || AnyBusFault()) && m != Motion::kFault) {
     // The faulty bus's master stops its own drives (docs/can.md); the others brake under
@@ -340,6 +412,7 @@ void CanCycle::Publish(const core::PeriodicTick& tick) {
   d.recorder_drops = dropped_.load(std::memory_order_relaxed);
   d.rejected_setpoints = rejected_setpoints_;
   d.rejected_commands = rejected_commands_;
+  d.arming_timeouts = arming_timeouts_;
   d.buses = static_cast<int>(buses_.size());
   for (std::size_t b = 0; b < buses_.size(); ++b) {
     const Bus& bus = buses_[b];

@@ -37,6 +37,7 @@ msgs::CanDiagnostics ToMessage(const DiagnosticsSample& d, const std::vector<std
   m.recorder_drops(d.recorder_drops);
   m.rejected_setpoints(d.rejected_setpoints);
   m.rejected_commands(d.rejected_commands);
+  m.arming_timeouts(d.arming_timeouts);
   for (int b = 0; b < d.buses; ++b) {
     const BusSample& s = d.bus[static_cast<std::size_t>(b)];
     msgs::CanBusStatus bus;

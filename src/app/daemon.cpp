@@ -123,7 +123,7 @@ void Daemon::CanThread() {
     if (last_wake >= 0) run_period_.Record(tick.wake_ns - last_wake);
     last_wake = tick.wake_ns;
     if (!stop_sent && stop_requested_.load(std::memory_order_acquire)) {
-      cycle_->Command(MotionCommand::kStop);
+      cycle_->RequestShutdown();
       stop_sent = true;
     }
     cycle_->Run(tick);
@@ -151,14 +151,29 @@ void Daemon::CanThread() {
 
 void Daemon::RecorderThread() {
   const std::int64_t period = 5 * core::kNsPerMs;
+  bool failed = false;
   for (;;) {
     recorder_heartbeat_->Beat(clock_->NowNs());
     const bool last = can_done_.load(std::memory_order_acquire);
-    recorder_->Drain(*cycle_);
+    if (!failed) {
+      try {
+        recorder_->Drain(*cycle_);
+      } catch (const std::exception& e) {
+        // A full disk must not take the robot down with it: say so once, then keep the queues
+        // drained (the CAN thread counts what they refuse) and go on without a log.
+        std::fprintf(stderr, "ace-controller: recording stopped: %s\n", e.what());
+        failed = true;
+      }
+    }
+    if (failed) cycle_->DiscardRecorded();
     if (last) break;
     clock_->SleepUntil(clock_->NowNs() + period);
   }
-  recorder_->Close();
+  try {
+    recorder_->Close();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "ace-controller: closing the log: %s\n", e.what());
+  }
   recorder_done_.store(true, std::memory_order_release);
 }
 
@@ -169,7 +184,12 @@ void Daemon::TelemetryThread() {
     const core::PeriodicTick tick = timer.WaitNext();
     telemetry_heartbeat_->Beat(tick.wake_ns);
     const bool last = can_done_.load(std::memory_order_acquire);
-    telemetry_->Step(true);
+    try {
+      telemetry_->Step(true);
+    } catch (const std::exception& e) {
+      // Telemetry is never worth the robot: report, and try again next period.
+      std::fprintf(stderr, "ace-controller: telemetry: %s\n", e.what());
+    }
     if (last) break;
   }
   telemetry_done_.store(true, std::memory_order_release);
@@ -209,7 +229,7 @@ void Daemon::SupervisorThread() {
       last_motion = motion;
     }
     for (std::size_t b = 0; b < cycle_->buses(); ++b) {
-      const io::Cia402Fault& f = cycle_->master(b).fault();
+      const io::Cia402Fault f = cycle_->bus_fault(b);
       if (f.kind == io::Cia402FaultKind::kNone) continue;
       const std::string text =
           cycle_->master(b).options().bus_name + ": " + io::ToString(f.kind) +

@@ -30,6 +30,15 @@ void JointBrake::Step(double dt) {
   const double b_target = std::min(a_max, std::sqrt(2.0 * j_max * speed_after));
   const double b_next = std::clamp(b_target, b - j_max * dt, b + j_max * dt);
   const double v = speed - 0.5 * (b + b_next) * dt;
+  // Velocity crosses zero with the braking still high (a start already decelerating hard at low
+  // speed): stopping here would drop the deceleration in one step, beyond the jerk limit. Go
+  // through zero instead; the next steps brake the small reverse motion.
+  if (v <= 0.0 && b_next > 2.0 * j_max * dt) {
+    q_ += s * 0.5 * (speed + v) * dt;
+    qd_ = s * v;
+    qdd_ = -s * b_next;
+    return;
+  }
   if (v <= 0.0) {
     // Rest within this step: the time it takes at the mean braking, for the position.
     const double mean = 0.5 * (b + b_next);

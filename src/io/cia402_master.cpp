@@ -28,6 +28,7 @@ CanFrame Sized(std::uint32_t id, std::uint8_t bytes, bool fd) {
 
 std::int32_t ToCounts(double value, double counts_per_unit) {
   const double counts = std::round(value * counts_per_unit);
+  if (std::isnan(counts)) return 0;  // callers hold the feedback instead (SendCycle)
   // Saturate rather than wrap: a position outside the int32 range is a wiring error upstream,
   // and a wrapped target would send the drive the other way.
   if (!(counts > -2147483648.0)) return INT32_MIN;
@@ -87,6 +88,10 @@ const char* ToString(Cia402FaultKind kind) {
       return "drive fault";
     case Cia402FaultKind::kFeedbackLost:
       return "feedback lost";
+    case Cia402FaultKind::kDriveDisabled:
+      return "drive disabled itself";
+    case Cia402FaultKind::kNmtState:
+      return "drive not operational";
     case Cia402FaultKind::kBusOff:
       return "bus-off";
     case Cia402FaultKind::kBusError:
@@ -215,8 +220,9 @@ void Cia402Master::RequestEnable(bool enable) {
 void Cia402Master::Fail(Cia402FaultKind kind, int drive, std::uint32_t code, SdoAddress address) {
   // The first fault is kept: later ones are usually its consequences.
   if (fault_.kind == Cia402FaultKind::kNone) fault_ = {kind, drive, code, address};
-  const bool drive_level =
-      kind == Cia402FaultKind::kEmergency || kind == Cia402FaultKind::kDriveFault;
+  const bool drive_level = kind == Cia402FaultKind::kEmergency ||
+                           kind == Cia402FaultKind::kDriveFault ||
+                           kind == Cia402FaultKind::kDriveDisabled;
   if (drive_level && phase_ == Cia402Phase::kRunning) {
     drive_fault_latched_ = true;  // drives are disabled until RequestEnable(true) again
     enable_requested_ = false;
@@ -240,6 +246,7 @@ void Cia402Master::Cycle(std::span<const DriveSetpoint> setpoints) {
   if (!started_) {
     started_ = true;
     phase_start_ns_ = now;
+    reset_sent_ns_ = now;
     Send(canopen::NmtFrame(canopen::NmtCommand::kResetCommunication, 0));
     return;
   }
@@ -319,9 +326,21 @@ void Cia402Master::Handle(const CanFrame& frame) {
     }
     d.last_heartbeat_ns = frame.timestamp_ns;
     if (*state == canopen::NmtState::kBootUp) {
-      d.booted = true;
+      // Only a boot-up after our reset counts: an older one may precede the drive's reset.
+      if (frame.timestamp_ns >= reset_sent_ns_) d.booted = true;
+      if (phase_ == Cia402Phase::kConfiguring) {
+        // It rebooted mid-configuration and lost what was written: start its script again. The
+        // answer to a request in flight may still come; it is stale, not malformed.
+        if (d.sdo_waiting) d.stale_sdo_answer = d.script[d.next_sdo].address;
+        d.next_sdo = 0;
+        d.sdo_waiting = false;
+      }
       // A drive that reboots while running has lost its configuration: a fault, not a resume.
       if (phase_ == Cia402Phase::kRunning) Fail(Cia402FaultKind::kHeartbeatLost, index);
+    } else if (phase_ == Cia402Phase::kRunning && *state != canopen::NmtState::kOperational &&
+               counters_.cycles > 1) {
+      // Pre-operational or stopped: it processes no PDO any more.
+      Fail(Cia402FaultKind::kNmtState, index, static_cast<std::uint32_t>(*state));
     }
     return;
   }
@@ -338,6 +357,11 @@ void Cia402Master::Handle(const CanFrame& frame) {
   }
   if (function == canopen::kSdoTxBase) {
     const auto sdo = canopen::DecodeSdo(frame, node, false);
+    if (sdo && d.stale_sdo_answer && sdo->address == *d.stale_sdo_answer &&
+        !(d.sdo_waiting && sdo->address == d.script[d.next_sdo].address)) {
+      d.stale_sdo_answer.reset();  // the answer to a request from before the drive rebooted
+      return;
+    }
     if (!sdo || !d.sdo_waiting || phase_ != Cia402Phase::kConfiguring) {
       ++counters_.malformed_frames;
       return;
@@ -385,6 +409,13 @@ void Cia402Master::Handle(const CanFrame& frame) {
     const bool is_fault = d.feedback.state == cia402::State::kFault ||
                           d.feedback.state == cia402::State::kFaultReactionActive;
     if (is_fault && !was_fault) Fail(Cia402FaultKind::kDriveFault, index, d.feedback.statusword);
+    // Leaving operation enabled without a fault and without being asked (safe torque off, the
+    // drive's own quick stop input) must not be undone by re-enabling it behind the caller's back.
+    const bool enabled = d.feedback.state == cia402::State::kOperationEnabled;
+    if (d.was_enabled && !enabled && !is_fault && enable_requested_ && !drive_fault_latched_) {
+      Fail(Cia402FaultKind::kDriveDisabled, index, d.feedback.statusword);
+    }
+    d.was_enabled = enabled;
     return;
   }
   ++counters_.unexpected_frames;
@@ -459,6 +490,12 @@ void Cia402Master::SendCycle(std::span<const DriveSetpoint> setpoints) {
     std::uint16_t cw = !enable && state == cia402::State::kOperationEnabled
                            ? cia402::kCwQuickStop
                            : cia402::ControlwordToward(state, enable);
+    // In quick stop the drive ramps down on its own: disable voltage (transition 12) only once
+    // it stands still, never in the middle of the ramp.
+    if (state == cia402::State::kQuickStopActive &&
+        std::abs(d.feedback.velocity) > options_.standstill_velocity) {
+      cw = cia402::kCwQuickStop;
+    }
     // Bit 7 must rise to reset a fault: send the reset only after a cycle with it low.
     if (cw == cia402::kCwFaultReset && (d.last_controlword & cia402::kCwFaultReset) != 0) {
       cw = cia402::kCwDisableVoltage;
@@ -466,7 +503,9 @@ void Cia402Master::SendCycle(std::span<const DriveSetpoint> setpoints) {
     d.last_controlword = cw;
     // Until the drive is enabled it holds where it is: the target follows the actual position,
     // so that enabling never makes it jump to a stale setpoint.
-    const bool follow = state == cia402::State::kOperationEnabled && i < setpoints.size();
+    const bool follow = state == cia402::State::kOperationEnabled && i < setpoints.size() &&
+                        std::isfinite(setpoints[i].position) &&
+                        std::isfinite(setpoints[i].velocity);
     const double target = follow ? setpoints[i].position : d.feedback.position;
     const double velocity = follow ? setpoints[i].velocity : 0.0;
     const std::uint32_t n = d.config.node;

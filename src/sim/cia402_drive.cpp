@@ -309,7 +309,8 @@ void SimulatedCia402Drive::OnSync() {
   if (state_ == cia402::State::kFaultReactionActive) {
     state_ = cia402::State::kFault;  // transition 14: the fault reaction is a braking step
   } else {
-    const cia402::State next = cia402::NextState(state_, applied_controlword_, reset_edge);
+    const cia402::State next =
+        cia402::NextState(state_, applied_controlword_, reset_edge && !persistent_fault_);
     if (state_ == cia402::State::kFault && next != cia402::State::kFault) {
       error_code_ = 0;
       Send(canopen::EmergencyFrame(options_.node, {0, 0}));  // error reset

@@ -55,6 +55,15 @@ struct Sim {
 };
 
 void Arm(Sim& sim) {
+  // Arming is refused until every bus is configured.
+  ASSERT_TRUE(sim.RunUntil(
+      [&] {
+        for (std::size_t b = 0; b < sim.cycle.buses(); ++b) {
+          if (sim.cycle.master(b).phase() != io::Cia402Phase::kRunning) return false;
+        }
+        return true;
+      },
+      1000));
   sim.cycle.Command(MotionCommand::kArm);
   ASSERT_TRUE(sim.RunUntil([&] { return sim.cycle.motion() == Motion::kArmed; }, 1000))
       << ToString(sim.cycle.motion());
@@ -217,6 +226,60 @@ TEST(CanCycle, BusOffIsAFaultThatArmingCannotClear) {
   sim.Run(150);
   EXPECT_EQ(sim.cycle.motion(), Motion::kFault);
   EXPECT_EQ(sim.diagnostics.rejected_commands, 1u);
+}
+
+TEST(CanCycle, ArmingIsRefusedUntilEveryBusIsConfigured) {
+  Sim sim;
+  sim.cycle.Command(MotionCommand::kArm);
+  sim.Run(150);
+  EXPECT_EQ(sim.cycle.motion(), Motion::kDisarmed);
+  EXPECT_EQ(sim.diagnostics.rejected_commands, 1u);
+  Arm(sim);  // once configured it is obeyed
+}
+
+TEST(CanCycle, ArmOnStartWaitsForTheBuses) {
+  Sim sim({"daemon.arm_on_start=true"});
+  EXPECT_TRUE(sim.RunUntil([&] { return sim.cycle.motion() == Motion::kArmed; }, 1000));
+  sim.Run(100);
+  EXPECT_EQ(sim.diagnostics.rejected_commands, 0u);
+}
+
+TEST(CanCycle, ADriveThatCannotBeResetEndsArmingInAFaultAfterASecond) {
+  Sim sim;
+  Arm(sim);
+  sim.cycle.simulated_drive(3)->InjectPersistentFault(0x5114);
+  sim.Run(50);
+  ASSERT_EQ(sim.cycle.motion(), Motion::kFault);
+  sim.cycle.Command(MotionCommand::kArm);
+  sim.Run(200);
+  EXPECT_EQ(sim.cycle.motion(), Motion::kArming);
+  sim.Run(1000);
+  EXPECT_EQ(sim.cycle.motion(), Motion::kFault);
+  sim.Run(100);
+  EXPECT_EQ(sim.diagnostics.arming_timeouts, 1u);
+  for (std::size_t j = 0; j < 8; ++j) {
+    if (j == 3) continue;
+    EXPECT_EQ(sim.cycle.simulated_drive(j)->state(), State::kSwitchOnDisabled) << j;
+  }
+}
+
+TEST(CanCycle, ASetpointNoVelocityCouldReachIsRefused) {
+  Sim sim;
+  Arm(sim);
+  const RobotSample held = sim.samples.back();
+  SetpointSegment& s = sim.cycle.setpoints().Back();
+  s.start_ns = sim.last_tick.deadline_ns + kMs;
+  s.samples = 10;
+  for (int i = 0; i < 10; ++i) {
+    for (std::size_t j = 0; j < 8; ++j)
+      s.q[static_cast<std::size_t>(i)][j] = held.q_cmd[j];
+  }
+  // 0.1 rad in one millisecond: within the elbow's range, but 100 rad/s.
+  s.q[3][4] += 0.1;
+  sim.cycle.setpoints().Publish();
+  sim.Run(150);
+  EXPECT_EQ(sim.diagnostics.rejected_setpoints, 1u);
+  EXPECT_NEAR(sim.samples.back().q_cmd[4], held.q_cmd[4], 1e-9);
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // The controlled stop: it comes to rest in the time-optimal jerk-limited stopping time (v/A + A/J
 // when the full deceleration is reached, 2 sqrt(v/J) when it is not), never beyond the
 // acceleration limit, with the jerk limit kept on every step but the last (where what is left of
-// the acceleration, less than two steps' worth of jerk, is dropped).
+// the acceleration, less than two steps' worth of jerk, is dropped), also from a start that
+// already decelerates harder than the stop needs.
 #include "ace/control/joint_brake.hpp"
 
 #include <cmath>
@@ -81,6 +82,30 @@ TEST(JointBrake, AnAccelerationAlongTheMotionIsTakenOutFirst) {
   EXPECT_LE(r.max_jerk, 2500.0 * (1 + 1e-9));
   EXPECT_LE(r.max_acceleration, 50.0 + 1e-9);
   EXPECT_GT(r.time, 2.0 / 50.0 + 50.0 / 2500.0);  // slower than from zero acceleration
+}
+
+TEST(JointBrake, AStartDeceleratingHardAtLowSpeedKeepsTheJerkLimit) {
+  // 0.01 rad/s with 50 rad/s^2 of deceleration already: it cannot stop within the jerk limit
+  // without going through zero and back.
+  robot::JointLimit limits = Limits(50.0, 2500.0);
+  JointBrake brake;
+  brake.Start(0.0, 0.01, -50.0, limits);
+  double previous = brake.qdd();
+  int steps = 0;
+  while (!brake.at_rest() && steps < 10000) {
+    const double before = brake.qdd();
+    brake.Step(kDt);
+    ++steps;
+    if (!brake.at_rest()) {
+      EXPECT_LE(std::abs(brake.qdd() - previous), 2500.0 * kDt * (1 + 1e-9)) << steps;
+    } else {
+      EXPECT_LE(std::abs(before), 2 * 2500.0 * kDt);
+    }
+    EXPECT_LE(std::abs(brake.qdd()), 50.0 + 1e-9);
+    previous = brake.qdd();
+  }
+  EXPECT_TRUE(brake.at_rest());
+  EXPECT_LT(steps, 100);
 }
 
 TEST(JointBrake, AtRestStaysAtRest) {

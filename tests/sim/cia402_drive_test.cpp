@@ -248,5 +248,58 @@ TEST(Cia402Master, NoBootUpWithinTheTimeoutIsAFault) {
   EXPECT_GE(bus.clock.NowNs(), 2000 * kMs);
 }
 
+TEST(Cia402Master, ADriveThatDisablesItselfIsAFaultAndIsNotReEnabledBehindOurBack) {
+  Bus bus(MasterOptions(2, true, false));
+  BringUp(bus);
+  bus.drives[1]->InjectDisable();  // safe torque off, say
+  for (int k = 0; k < 20; ++k)
+    bus.Cycle();
+  EXPECT_EQ(bus.master->fault().kind, Cia402FaultKind::kDriveDisabled);
+  EXPECT_EQ(bus.master->fault().drive, 1);
+  EXPECT_EQ(bus.drives[1]->state(), State::kSwitchOnDisabled);
+  EXPECT_EQ(bus.drives[0]->state(), State::kSwitchOnDisabled);  // stopped with it
+  bus.master->RequestEnable(true);  // only an explicit request enables again
+  const int cycles = bus.RunUntil([&] { return bus.master->AllOperationEnabled(); }, 50);
+  EXPECT_LT(cycles, 50) << io::cia402::ToString(bus.drives[0]->state()) << ", "
+                        << io::cia402::ToString(bus.drives[1]->state()) << ", fault "
+                        << io::ToString(bus.master->fault().kind);
+}
+
+TEST(Cia402Master, QuickStopRunsUntilTheDriveStandsStill) {
+  Bus bus(MasterOptions(1, true, true));
+  BringUp(bus);
+  // Moving at 1 rad/s, then stopped.
+  std::vector<io::DriveSetpoint> setpoints{{0.0, 1.0}};
+  for (int k = 0; k < 200; ++k) {
+    setpoints[0].position = bus.drives[0]->joint().q + 1e-3;
+    bus.Cycle(setpoints);
+  }
+  ASSERT_GT(bus.drives[0]->joint().qd, 0.5);
+  bus.master->RequestEnable(false);
+  int quick_stop_cycles = 0;
+  for (int k = 0; k < 500 && bus.drives[0]->state() != State::kSwitchOnDisabled; ++k) {
+    bus.Cycle();
+    if (bus.drives[0]->state() == State::kQuickStopActive) ++quick_stop_cycles;
+  }
+  EXPECT_EQ(bus.drives[0]->state(), State::kSwitchOnDisabled);
+  // Not cut short after a cycle: the drive braked on its own ramp to a standstill first.
+  EXPECT_GT(quick_stop_cycles, 5);
+  EXPECT_LT(std::abs(bus.drives[0]->joint().qd), 0.01);
+}
+
+TEST(Cia402Master, ADriveRebootingWhileConfiguredStartsItsScriptAgain) {
+  Bus bus(MasterOptions(2, true, false));
+  // Into the configuration, then drive 2 reboots (an NMT reset from elsewhere).
+  bus.RunUntil([&] { return bus.master->phase() == Cia402Phase::kConfiguring; }, 100);
+  bus.Cycle();
+  io::CanBus& other = bus.network.AddNode();
+  ASSERT_EQ(other.Write(io::canopen::NmtFrame(io::canopen::NmtCommand::kResetCommunication, 2)),
+            io::CanStatus::kOk);
+  bus.master->RequestEnable(true);
+  ASSERT_LT(bus.RunUntil([&] { return bus.master->AllOperationEnabled(); }, 1000), 1000);
+  EXPECT_EQ(bus.drives[1]->mode_of_operation(), 8);
+  EXPECT_EQ(bus.master->counters().malformed_frames, 0u);
+}
+
 }  // namespace
 }  // namespace ace::sim

@@ -190,6 +190,7 @@ nlohmann::json ToJson(const msgs::CanDiagnostics& m) {
           {"recorder_drops", m.recorder_drops()},
           {"rejected_setpoints", m.rejected_setpoints()},
           {"rejected_commands", m.rejected_commands()},
+          {"arming_timeouts", m.arming_timeouts()},
           {"buses", buses}};
 }
 

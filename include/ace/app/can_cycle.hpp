@@ -80,6 +80,7 @@ struct DiagnosticsSample {
   std::uint64_t recorder_drops = 0;
   std::uint64_t rejected_setpoints = 0;  // segment samples refused (not finite, beyond a limit)
   std::uint64_t rejected_commands = 0;   // commands not allowed in the state they came in
+  std::uint64_t arming_timeouts = 0;     // arming attempts that did not enable every drive in time
   // The window's histograms, 1 us bins from 0, up to the last non-empty bin.
   int wake_bins = 0;
   std::array<std::uint32_t, kHistogramBins> wake_histogram{};
@@ -103,13 +104,21 @@ class CanCycle {
   void Command(MotionCommand command) {
     command_.store(static_cast<std::uint32_t>(command), std::memory_order_release);
   }
+  // Shutdown: a controlled stop, then shutdown_done(). A flag of its own, so that no later
+  // command can overwrite it.
+  void RequestShutdown() { shutdown_flag_.store(true, std::memory_order_release); }
   Motion motion() const { return motion_.load(std::memory_order_acquire); }
+  // Bus b's first fault, readable from any thread (the masters themselves belong to the CAN
+  // thread).
+  io::Cia402Fault bus_fault(std::size_t bus) const;
   bool shutdown_done() const { return shutdown_done_.load(std::memory_order_acquire); }
 
   core::Mailbox<SetpointSegment>& setpoints() { return setpoints_; }
   // Whether the queues for the recorder are filled (off: nothing drains them). Before Run().
   void EnableRecording(bool on) { recording_ = on; }
   core::SpscQueue<RobotSample>& robot_samples() { return robot_samples_; }
+  // Empties the recorder's queues without recording (the recorder's thread, after a failure).
+  void DiscardRecorded();
   // The newest robot state and diagnostics, for telemetry (which publishes at its own rate).
   core::Mailbox<RobotSample>& latest_robot_sample() { return latest_robot_; }
   core::Mailbox<DiagnosticsSample>& latest_diagnostics() { return latest_diagnostics_; }
@@ -150,6 +159,8 @@ class CanCycle {
   void UpdateMotion();
   void Publish(const core::PeriodicTick& tick);
   bool AnyBusFault() const;
+  bool AllBusesRunning() const;
+  bool AnyDriveNotDisabled() const;
   const io::DriveFeedback& Feedback(const Joint& joint) const {
     return buses_[joint.bus].master->feedback(joint.index);
   }
@@ -167,6 +178,11 @@ class CanCycle {
   bool shutdown_requested_ = false;
   bool recording_ = true;
   std::atomic<std::uint32_t> command_{0};
+  std::atomic<bool> shutdown_flag_{false};
+  bool arm_pending_ = false;  // arm once every bus is configured
+  std::int64_t arming_since_ns_ = 0;
+  // Per bus: fault kind (bits 0-7), drive + 1 (bits 8-15), code (bits 32-63).
+  std::array<std::atomic<std::uint64_t>, kMaxBuses> bus_fault_{};
   std::atomic<Motion> motion_{Motion::kDisarmed};
   std::atomic<bool> shutdown_done_{false};
   core::SpscQueue<RobotSample> robot_samples_;
@@ -182,6 +198,7 @@ class CanCycle {
   std::int64_t cycles_since_diagnostics_ = 0;
   std::uint64_t rejected_setpoints_ = 0;
   std::uint64_t rejected_commands_ = 0;
+  std::uint64_t arming_timeouts_ = 0;
   DiagnosticsSample diagnostics_sample_;  // built in place: 16 kB, not on the stack
 };
 

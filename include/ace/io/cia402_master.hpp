@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -39,6 +40,9 @@ struct Cia402MasterOptions {
   std::int64_t sdo_timeout_ns = 50'000'000;
   std::uint16_t heartbeat_ms = 100;                 // producer time set on every drive (1017h)
   std::int64_t heartbeat_timeout_ns = 350'000'000;  // silence after which a drive is lost
+  // A drive in quick stop gets quick stop until it is this slow (drive units are converted);
+  // only then disable voltage, so that the drive's own ramp is never cut short.
+  double standstill_velocity = 1e-3;
   int max_missed_feedback = 10;  // consecutive cycles without a drive's TPDO before a fault
   double max_bus_load = 0.70;
 };
@@ -73,6 +77,8 @@ enum class Cia402FaultKind {
   kEmergency,      // a drive sent an EMCY (code: its error code)
   kDriveFault,     // a drive's statusword reports fault
   kFeedbackLost,   // a drive's TPDO missed max_missed_feedback cycles in a row
+  kDriveDisabled,  // a drive left operation enabled without being asked (STO, its own stop)
+  kNmtState,       // a running drive's heartbeat reports it not operational (code: the state)
   kBusOff,         // the bus went bus-off
   kBusError,       // a write failed for another reason (queue full, interface down)
 };
@@ -132,6 +138,8 @@ class Cia402Master {
     DriveFeedback feedback;
     bool position_this_cycle = false;
     std::uint16_t last_controlword = 0;
+    bool was_enabled = false;                             // in operation enabled at the last TPDO
+    std::optional<canopen::SdoAddress> stale_sdo_answer;  // in flight when the drive rebooted
   };
 
   void BuildScript(Drive& drive) const;
@@ -153,6 +161,7 @@ class Cia402Master {
   Cia402Fault fault_;
   Cia402MasterCounters counters_;
   bool started_ = false;
+  std::int64_t reset_sent_ns_ = 0;
   bool was_running_ = false;
   std::int64_t phase_start_ns_ = 0;
   bool enable_requested_ = false;

@@ -79,7 +79,8 @@ class InProcessCanNetwork {
   // Sends what the bus would have sent by now. Read() and Write() call it; a test can too.
   void Pump();
 
-  // When the frames queued now will all have been sent, at the earliest (worst-case lengths).
+  // By when the frames queued now will all have been sent: an upper bound (worst-case lengths,
+  // the frame on the bus counted in full).
   std::int64_t IdleAtNs() const;
 
   // Takes the bus out of service (every node sees kBusOff) or brings it back, for tests and

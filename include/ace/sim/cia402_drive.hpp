@@ -46,6 +46,15 @@ class SimulatedCia402Drive {
   // A fault as the drive's own protection would raise it: fault reaction, an EMCY with
   // `error_code`, fault in the statusword until a fault reset.
   void InjectFault(std::uint16_t error_code);
+  // A fault whose cause stays: fault resets are refused until ClearPersistentFault().
+  void InjectPersistentFault(std::uint16_t error_code) {
+    persistent_fault_ = true;
+    InjectFault(error_code);
+  }
+  void ClearPersistentFault() { persistent_fault_ = false; }
+  // Leaves operation enabled without a fault, as safe torque off or the drive's own stop input
+  // would: switch on disabled.
+  void InjectDisable() { state_ = io::cia402::State::kSwitchOnDisabled; }
   // Stops answering altogether (a drive whose power or cable failed), or resumes.
   void SetSilent(bool silent) { silent_ = silent; }
 
@@ -80,6 +89,7 @@ class SimulatedCia402Drive {
   robot::JointDynamics dynamics_;
   bool powered_ = false;
   bool silent_ = false;
+  bool persistent_fault_ = false;
   io::canopen::NmtState nmt_ = io::canopen::NmtState::kBootUp;
   io::cia402::State state_ = io::cia402::State::kSwitchOnDisabled;
   std::int8_t mode_ = 0;
