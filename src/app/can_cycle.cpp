@@ -52,7 +52,9 @@ CanCycle::CanCycle(const AceConfig& config, core::Clock& clock)
       robot_samples_(config.daemon.recorder_queue),
       diagnostics_(64),
       wake_latency_(0, kBinNs, static_cast<int>(kHistogramBins)),
-      period_(0, kBinNs, static_cast<int>(kHistogramBins)) {
+      period_(0, kBinNs, static_cast<int>(kHistogramBins)),
+      run_wake_latency_(0, kBinNs, 2 * static_cast<int>(kHistogramBins)),
+      run_period_(0, kBinNs, 2 * static_cast<int>(kHistogramBins)) {
   const DaemonConfig& d = config.daemon;
   if (d.drives.size() > kMaxJoints || d.buses.size() > kMaxBuses) {
     throw std::invalid_argument("ace-controller: at most " + std::to_string(kMaxJoints) +
@@ -146,7 +148,11 @@ void CanCycle::Run(const core::PeriodicTick& tick) {
   ++cycles_;
   missed_ += static_cast<std::uint64_t>(tick.missed);
   wake_latency_.Record(tick.wake_latency_ns());
-  if (last_wake_ns_ >= 0) period_.Record(tick.wake_ns - last_wake_ns_);
+  run_wake_latency_.Record(tick.wake_latency_ns());
+  if (last_wake_ns_ >= 0) {
+    period_.Record(tick.wake_ns - last_wake_ns_);
+    run_period_.Record(tick.wake_ns - last_wake_ns_);
+  }
   last_wake_ns_ = tick.wake_ns;
 
   TakeCommand();

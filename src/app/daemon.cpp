@@ -9,8 +9,6 @@
 namespace ace::app {
 namespace {
 
-constexpr std::int64_t kBinNs = 1000;
-constexpr int kRunBins = 4096;
 constexpr std::size_t kCanStackPrefault = 256 * 1024;
 
 std::mutex warnings_mutex;  // start-up only: threads append their set-up failures
@@ -26,9 +24,7 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       options_(std::move(options)),
       clock_(&clock),
       cycle_(std::make_unique<CanCycle>(config_, clock)),
-      supervisor_(Ns(config.daemon.stale_after)),
-      run_wake_latency_(0, kBinNs, kRunBins),
-      run_period_(0, kBinNs, kRunBins) {
+      supervisor_(Ns(config.daemon.stale_after)) {
   if (options_.record) {
     std::vector<std::string> names;
     for (const CanBusConfig& b : config_.daemon.buses)
@@ -115,13 +111,9 @@ void Daemon::CanThread() {
   core::PeriodicTimer timer(*clock_, period, clock_->NowNs() + period);
   bool stop_sent = false;
   bool was_running = false;
-  std::int64_t last_wake = -1;
   for (;;) {
     const core::PeriodicTick tick = timer.WaitNext();
     can_heartbeat_->Beat(tick.wake_ns);
-    run_wake_latency_.Record(tick.wake_latency_ns());
-    if (last_wake >= 0) run_period_.Record(tick.wake_ns - last_wake);
-    last_wake = tick.wake_ns;
     if (!stop_sent && stop_requested_.load(std::memory_order_acquire)) {
       cycle_->RequestShutdown();
       stop_sent = true;
@@ -258,13 +250,15 @@ DaemonSummary Daemon::Join() {
   for (std::thread& t : threads_) {
     if (t.joinable()) t.join();
   }
-  summary_.wake_p50_ns = run_wake_latency_.QuantileNs(0.5);
-  summary_.wake_p99_ns = run_wake_latency_.QuantileNs(0.99);
-  summary_.wake_max_ns = run_wake_latency_.max_ns();
-  summary_.period_p50_ns = run_period_.QuantileNs(0.5);
-  summary_.period_p99_ns = run_period_.QuantileNs(0.99);
-  summary_.period_min_ns = run_period_.min_ns();
-  summary_.period_max_ns = run_period_.max_ns();
+  const core::DurationHistogram& wake = cycle_->run_wake_latency();
+  const core::DurationHistogram& period = cycle_->run_period();
+  summary_.wake_p50_ns = wake.QuantileNs(0.5);
+  summary_.wake_p99_ns = wake.QuantileNs(0.99);
+  summary_.wake_max_ns = wake.max_ns();
+  summary_.period_p50_ns = period.QuantileNs(0.5);
+  summary_.period_p99_ns = period.QuantileNs(0.99);
+  summary_.period_min_ns = period.min_ns();
+  summary_.period_max_ns = period.max_ns();
   summary_.recorded = recorder_ ? recorder_->written() : 0;
   summary_.dropped = cycle_->dropped();
   summary_.fault = summary_fault_;

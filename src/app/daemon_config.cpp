@@ -144,15 +144,10 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
   for (std::size_t b = 0; b < c.buses.size(); ++b) {
     const io::Cia402MasterOptions options = MasterOptions(c, b);
     if (options.drives.empty()) continue;
-    const double load = io::Cia402CycleLoad(options);
-    if (load > c.max_bus_load) {
-      throw ConfigError(buses.path() + "." + c.buses[b].name + ": its " +
-                        std::to_string(options.drives.size()) + " drives need " +
-                        std::to_string(static_cast<int>(std::lround(load * 100))) +
-                        " % of each cycle (worst case, docs/can.md); expected at most " +
-                        std::to_string(static_cast<int>(std::lround(c.max_bus_load * 100))) +
-                        " % (max_bus_load): spread the drives over more buses, use CAN FD " +
-                        "or a longer cycle");
+    const std::string overload = io::Cia402LoadProblem(options);
+    if (!overload.empty()) {
+      throw ConfigError(buses.path() + "." + c.buses[b].name + ": its " + overload +
+                        " (daemon.can.max_bus_load)");
     }
   }
   return c;

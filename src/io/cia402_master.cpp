@@ -56,6 +56,18 @@ double Cia402CycleLoad(const Cia402MasterOptions& options) {
   return static_cast<double>(busy_ns) / static_cast<double>(options.cycle_ns);
 }
 
+std::string Cia402LoadProblem(const Cia402MasterOptions& options) {
+  const double load = Cia402CycleLoad(options);
+  if (load <= options.max_bus_load) return {};
+  return std::to_string(options.drives.size()) + " drives need " +
+         std::to_string(static_cast<int>(std::lround(load * 100))) + " % of each " +
+         std::to_string(options.cycle_ns / 1000) + " us cycle at " +
+         std::to_string(static_cast<int>(options.rates.nominal_bps / 1000)) +
+         " kbit/s (worst case, docs/can.md); at most " +
+         std::to_string(static_cast<int>(std::lround(options.max_bus_load * 100))) +
+         " % is allowed: spread the drives over more buses, use CAN FD or a longer cycle";
+}
+
 const char* ToString(Cia402Phase phase) {
   switch (phase) {
     case Cia402Phase::kBooting:
@@ -130,17 +142,8 @@ Cia402Master::Cia402Master(CanBus& bus, core::Clock& clock, Cia402MasterOptions 
       throw std::invalid_argument(where + "drive " + d.name + ": counts_per_unit must be > 0");
     }
   }
-  const double load = Cia402CycleLoad(options_);
-  if (load > options_.max_bus_load) {
-    throw std::invalid_argument(
-        where + std::to_string(options_.drives.size()) + " drives need " +
-        std::to_string(static_cast<int>(std::lround(load * 100))) + " % of each " +
-        std::to_string(options_.cycle_ns / 1000) + " us cycle at " +
-        std::to_string(static_cast<int>(options_.rates.nominal_bps / 1000)) +
-        " kbit/s (worst case, docs/can.md); at most " +
-        std::to_string(static_cast<int>(std::lround(options_.max_bus_load * 100))) +
-        " % is allowed: spread the drives over more buses, use CAN FD or a longer cycle");
-  }
+  const std::string overload = Cia402LoadProblem(options_);
+  if (!overload.empty()) throw std::invalid_argument(where + overload);
   drives_.resize(options_.drives.size());
   for (std::size_t i = 0; i < drives_.size(); ++i) {
     drives_[i].config = options_.drives[i];

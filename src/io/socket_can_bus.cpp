@@ -15,13 +15,13 @@
 #include <ctime>
 #include <stdexcept>
 
+#include "ace/core/clock.hpp"
+
 namespace ace::io {
 namespace {
 
-constexpr std::int64_t kNsPerS = 1'000'000'000;
-
 std::int64_t ToNs(const timespec& ts) {
-  return static_cast<std::int64_t>(ts.tv_sec) * kNsPerS + ts.tv_nsec;
+  return static_cast<std::int64_t>(ts.tv_sec) * core::kNsPerS + ts.tv_nsec;
 }
 
 std::int64_t ClockNs(clockid_t id) {

@@ -98,6 +98,22 @@ TEST(CanCycle, ArmsTheDefaultRobotAndHoldsItWhereItWas) {
   EXPECT_EQ(sim.diagnostics.wake_max_ns, 0);
 }
 
+// A segment of `samples` from the next cycle on that holds every joint at `held`'s setpoints,
+// written in the mailbox's back slot: change samples, then Publish().
+SetpointSegment& HoldingSegment(Sim& sim, const RobotSample& held, int samples) {
+  SetpointSegment& s = sim.cycle.setpoints().Back();
+  s.start_ns = sim.last_tick.deadline_ns + kMs;
+  s.period_ns = kMs;
+  s.samples = samples;
+  for (std::size_t i = 0; i < static_cast<std::size_t>(samples); ++i) {
+    for (std::size_t j = 0; j < kMaxJoints; ++j) {
+      s.q[i][j] = held.q_cmd[j];
+      s.qd[i][j] = 0.0;
+    }
+  }
+  return s;
+}
+
 // A smooth move of the elbow (joint 4) by 0.3 rad in 0.4 s (a cosine blend), the other joints
 // held where they are; samples [from, from + samples) of it as one segment.
 void WriteMove(CanCycle& cycle, std::int64_t start_ns, const RobotSample& held, int from,
@@ -161,13 +177,7 @@ TEST(CanCycle, RefusesASetpointBeyondTheLimitsAndBrakes) {
   Sim sim;
   Arm(sim);
   const RobotSample held = sim.samples.back();
-  SetpointSegment& s = sim.cycle.setpoints().Back();
-  s.start_ns = sim.last_tick.deadline_ns + kMs;
-  s.samples = 10;
-  for (int i = 0; i < 10; ++i) {
-    for (std::size_t j = 0; j < 8; ++j)
-      s.q[static_cast<std::size_t>(i)][j] = held.q_cmd[j];
-  }
+  SetpointSegment& s = HoldingSegment(sim, held, 10);
   s.q[5][2] = 99.0;  // far outside shoulder_pan's range
   sim.cycle.setpoints().Publish();
   sim.Run(150);
@@ -267,13 +277,7 @@ TEST(CanCycle, ASetpointNoVelocityCouldReachIsRefused) {
   Sim sim;
   Arm(sim);
   const RobotSample held = sim.samples.back();
-  SetpointSegment& s = sim.cycle.setpoints().Back();
-  s.start_ns = sim.last_tick.deadline_ns + kMs;
-  s.samples = 10;
-  for (int i = 0; i < 10; ++i) {
-    for (std::size_t j = 0; j < 8; ++j)
-      s.q[static_cast<std::size_t>(i)][j] = held.q_cmd[j];
-  }
+  SetpointSegment& s = HoldingSegment(sim, held, 10);
   // 0.1 rad in one millisecond: within the elbow's range, but 100 rad/s.
   s.q[3][4] += 0.1;
   sim.cycle.setpoints().Publish();

@@ -14,15 +14,14 @@
 
 #include <gtest/gtest.h>
 
+#include "ace/core/clock.hpp"
 #include "vcan.hpp"
 
 namespace ace::io {
 namespace {
 
 std::int64_t MonotonicNs() {
-  timespec ts{};
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  return core::MonotonicClock().NowNs();
 }
 
 SocketCanOptions Options(bool fd = false, std::vector<CanFilter> filters = {}) {

@@ -4,11 +4,14 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <RobotState.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <string>
@@ -119,18 +122,9 @@ void ExpectStoppedUnderControl(const std::vector<msgs::RobotState>& states) {
 
 TEST(ControllerCli, RunsInSimForItsDurationAndStopsUnderControl) {
   const auto log = TestDir() / "controller_duration.mcap";
-  const ToolResult r = [&] {
-    ToolResult result;
-    const std::string command =
-        kController + " --duration 1.5 --arm --set daemon.telemetry.enabled=false" + " --record " +
-        log.string() + " > " + (TestDir() / "c.out").string() + " 2> " +
-        (TestDir() / "c.err").string();
-    const int raw = std::system(command.c_str());
-    result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    result.out = ReadText(TestDir() / "c.out");
-    result.err = ReadText(TestDir() / "c.err");
-    return result;
-  }();
+  const ToolResult r = RunBinary(
+      "ace-controller",
+      "--duration 1.5 --arm --set daemon.telemetry.enabled=false --record " + log.string());
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("cycles"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("wake-up latency p50"), std::string::npos) << r.out;
@@ -203,22 +197,51 @@ TEST(ControllerCli, TelemetryAndCommandsOverDds) {
   EXPECT_NE(nobody.out.find("no ace-controller"), std::string::npos) << nobody.out;
 }
 
+TEST(ControllerCli, TellsTheServiceManagerReadyWatchdogAndStopping) {
+  // A unix datagram socket standing in for systemd's, named by NOTIFY_SOCKET as systemd does.
+  const std::string path = (TestDir() / "notify.sock").string();
+  std::filesystem::remove(path);
+  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  ASSERT_LT(path.size(), sizeof(address.sun_path));
+  path.copy(address.sun_path, path.size());
+  ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
+  char buffer[256];
+  const ToolResult run =
+      RunBinary("ace-controller", "--duration 1 --set daemon.telemetry.enabled=false",
+                std::string(), "NOTIFY_SOCKET=" + path);
+  ASSERT_EQ(run.status, 0) << run.err;
+  std::vector<std::string> messages;
+  for (;;) {
+    const ssize_t n = recv(fd, buffer, sizeof(buffer), MSG_DONTWAIT);
+    if (n <= 0) break;
+    messages.emplace_back(buffer, static_cast<std::size_t>(n));
+  }
+  close(fd);
+  std::filesystem::remove(path);
+  ASSERT_FALSE(messages.empty());
+  // READY=1 once the buses are configured, STOPPING=1 once the stop begins, WATCHDOG=1 between.
+  const auto count = [&](const std::string& m) {
+    return std::count(messages.begin(), messages.end(), m);
+  };
+  EXPECT_EQ(count("READY=1"), 1);
+  EXPECT_EQ(count("STOPPING=1"), 1);
+  // Every supervisor period (20 ms) with fresh heartbeats: about 50 in a second of running.
+  EXPECT_GT(count("WATCHDOG=1"), 20);
+  const auto ready = std::find(messages.begin(), messages.end(), "READY=1");
+  const auto stopping = std::find(messages.begin(), messages.end(), "STOPPING=1");
+  EXPECT_LT(ready - messages.begin(), stopping - messages.begin());
+}
+
 TEST(ControllerCli, ConfigurationErrorsExitWithTwoAndNameTheKey) {
-  const ToolResult bad = [] {
-    ToolResult result;
-    const int raw = std::system(
-        (kController + " --set daemon.can.cycle=0.0015 2> " + (TestDir() / "bad.err").string())
-            .c_str());
-    result.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    result.err = ReadText(TestDir() / "bad.err");
-    return result;
-  }();
+  const ToolResult bad = RunBinary("ace-controller", "--set daemon.can.cycle=0.0015");
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.err.find("daemon.can.cycle"), std::string::npos) << bad.err;
-  const int replay = std::system(
-      (kController + " --mode replay 2> " + (TestDir() / "replay.err").string()).c_str());
-  EXPECT_EQ(WEXITSTATUS(replay), 2);
-  EXPECT_NE(ReadText(TestDir() / "replay.err").find("not built yet"), std::string::npos);
+  const ToolResult replay = RunBinary("ace-controller", "--mode replay");
+  EXPECT_EQ(replay.status, 2);
+  EXPECT_NE(replay.err.find("not built yet"), std::string::npos) << replay.err;
 }
 
 }  // namespace

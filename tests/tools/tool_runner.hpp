@@ -1,4 +1,5 @@
-// Runs build/bin/ace-tool through the shell, as a user would, capturing its output.
+// Runs build/bin/ace-tool (or another of our binaries) through the shell, as a user would,
+// capturing its output.
 #pragma once
 
 #include <sys/wait.h>
@@ -30,11 +31,14 @@ inline std::filesystem::path TestDir() {
   return dir;
 }
 
-// `args` is appended to the command line as is (quote where needed); `input` goes to stdin.
-inline ToolResult RunTool(const std::string& args, const std::string& input = "") {
+// Runs build/bin/<binary> with `args` appended to the command line as is (quote where needed);
+// `input` goes to stdin, `env` ("NAME=value ...") into its environment.
+inline ToolResult RunBinary(const std::string& binary, const std::string& args,
+                            const std::string& input = "", const std::string& env = "") {
   const auto dir = TestDir();
   std::ofstream(dir / "stdin") << input;
-  const std::string command = std::string(ACE_BINARY_DIR) + "/bin/ace-tool " + args + " < " +
+  const std::string command = (env.empty() ? "" : "env " + env + " ") +
+                              std::string(ACE_BINARY_DIR) + "/bin/" + binary + " " + args + " < " +
                               (dir / "stdin").string() + " > " + (dir / "stdout").string() +
                               " 2> " + (dir / "stderr").string();
   const int raw = std::system(command.c_str());
@@ -43,6 +47,10 @@ inline ToolResult RunTool(const std::string& args, const std::string& input = ""
   result.out = ReadText(dir / "stdout");
   result.err = ReadText(dir / "stderr");
   return result;
+}
+
+inline ToolResult RunTool(const std::string& args, const std::string& input = "") {
+  return RunBinary("ace-tool", args, input);
 }
 
 }  // namespace ace::test

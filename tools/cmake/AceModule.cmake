@@ -51,3 +51,19 @@ function(ace_add_tests module)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS "${module};${ARG_LABELS}" TIMEOUT 300)
 endfunction()
+
+# ace_add_vm_test(<name> <test target> <gtest filter> <labels>): runs the test binary's matching
+# tests in the QEMU VM with Debian's kernel and vcan (tools/can_vm.sh, docs/can.md), with
+# ACE_REQUIRE_VCAN set so that a missing vcan fails rather than skips; skipped (77) where QEMU or
+# the kernel package cannot be had. The Release tree only: one run is enough, and the VM is slow.
+function(ace_add_vm_test name target filter labels)
+  if(ACE_SANITIZE)
+    return()
+  endif()
+  add_test(NAME CanVm.${name}
+           COMMAND ${PROJECT_SOURCE_DIR}/tools/can_vm.sh $<TARGET_FILE:${target}>
+                   --gtest_filter=${filter})
+  set_tests_properties(CanVm.${name} PROPERTIES
+                       LABELS "${labels};vm" SKIP_RETURN_CODE 77 TIMEOUT 900
+                       ENVIRONMENT "ACE_VM_DIR=${CMAKE_BINARY_DIR}/can-vm;ACEVM_ENV=ACE_REQUIRE_VCAN;ACE_REQUIRE_VCAN=1;ACEVM_LOG=${CMAKE_BINARY_DIR}/can-vm/console-${name}.log")
+endfunction()

@@ -126,6 +126,11 @@ class CanCycle {
   // Samples the queues refused because the recorder fell behind.
   std::uint64_t dropped() const { return dropped_.load(std::memory_order_relaxed); }
 
+  // Wake-up latency and period over the whole run (the diagnostics' are per window). Read
+  // them once the CAN thread has ended.
+  const core::DurationHistogram& run_wake_latency() const { return run_wake_latency_; }
+  const core::DurationHistogram& run_period() const { return run_period_; }
+
   std::size_t joints() const { return joints_.size(); }
   const io::Cia402Master& master(std::size_t bus) const { return *buses_[bus].master; }
   std::size_t buses() const { return buses_.size(); }
@@ -192,6 +197,8 @@ class CanCycle {
   std::atomic<std::uint64_t> dropped_{0};
   core::DurationHistogram wake_latency_;
   core::DurationHistogram period_;
+  core::DurationHistogram run_wake_latency_;
+  core::DurationHistogram run_period_;
   std::int64_t last_wake_ns_ = -1;
   std::uint64_t cycles_ = 0;
   std::uint64_t missed_ = 0;

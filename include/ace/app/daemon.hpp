@@ -87,9 +87,6 @@ class Daemon {
   std::vector<std::thread> threads_;
   std::vector<std::string> warnings_;
   std::atomic<int> threads_set_up_{0};
-  // Whole-run timing, written by the can thread, read after Join().
-  core::DurationHistogram run_wake_latency_;
-  core::DurationHistogram run_period_;
   DaemonSummary summary_;
   std::string summary_fault_;  // written by the supervisor thread
 };

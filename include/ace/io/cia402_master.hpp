@@ -50,6 +50,10 @@ struct Cia402MasterOptions {
 // What each cycle's frames cost on the bus, worst case, as a fraction of the cycle.
 double Cia402CycleLoad(const Cia402MasterOptions& options);
 
+// Empty when the cycle load is at most options.max_bus_load; otherwise what is wrong, with the
+// figures (the one message of the configuration check and of the master's constructor).
+std::string Cia402LoadProblem(const Cia402MasterOptions& options);
+
 struct DriveSetpoint {
   double position = 0.0;  // rad or m
   double velocity = 0.0;  // feed-forward, used where velocity_offset is mapped
