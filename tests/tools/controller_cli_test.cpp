@@ -12,6 +12,7 @@
 #include <RobotState.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <string>
@@ -208,17 +209,28 @@ TEST(ControllerCli, TellsTheServiceManagerReadyWatchdogAndStopping) {
   ASSERT_LT(path.size(), sizeof(address.sun_path));
   path.copy(address.sun_path, path.size());
   ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
-  char buffer[256];
+  // Read while it runs: a unix datagram socket queues only net.unix.max_dgram_qlen (10)
+  // messages, and sd_notify then blocks, as it would against a service manager that stopped
+  // reading (the supervisor thread, never the CAN thread).
+  std::vector<std::string> messages;
+  std::atomic<bool> done{false};
+  std::thread reader([&] {
+    char buffer[256];
+    while (!done.load()) {
+      const ssize_t n = recv(fd, buffer, sizeof(buffer), MSG_DONTWAIT);
+      if (n > 0) {
+        messages.emplace_back(buffer, static_cast<std::size_t>(n));
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      }
+    }
+  });
   const ToolResult run =
       RunBinary("ace-controller", "--duration 1 --set daemon.telemetry.enabled=false",
                 std::string(), "NOTIFY_SOCKET=" + path);
+  done.store(true);
+  reader.join();
   ASSERT_EQ(run.status, 0) << run.err;
-  std::vector<std::string> messages;
-  for (;;) {
-    const ssize_t n = recv(fd, buffer, sizeof(buffer), MSG_DONTWAIT);
-    if (n <= 0) break;
-    messages.emplace_back(buffer, static_cast<std::size_t>(n));
-  }
   close(fd);
   std::filesystem::remove(path);
   ASSERT_FALSE(messages.empty());
