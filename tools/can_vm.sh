@@ -1,7 +1,8 @@
 #!/bin/bash
 # tools/can_vm.sh BINARY [ARGS...]
 # Runs BINARY (plus its ldd-listed shared libraries) inside a small QEMU VM running Debian 12's
-# own kernel with vcan0 (CAN FD, MTU 72) and vcan1 (classic CAN, MTU 16) up: SocketCAN on a real
+# own kernel with vcan0 (CAN FD, MTU 72), vcan1 (classic CAN, MTU 16) and vcan2 (classic, behind a
+# 64 kbit/s token bucket so that its transmit queue fills) up: SocketCAN on a real
 # kernel CAN stack for machines whose kernel has none (docs/can.md; issue 8). Everything comes
 # from Debian packages: qemu-system-x86, the linux-image-amd64 kernel (downloaded and unpacked,
 # not installed), busybox-static, cpio, can-utils, iproute2. Exits with the guest binary's exit
@@ -24,7 +25,8 @@ ACEVM_DIR=${ACE_VM_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/build/c
 CACHE=$ACEVM_DIR/cache
 LOG=${ACEVM_LOG:-$ACEVM_DIR/last-console.log}
 SELF=$(readlink -f "${BASH_SOURCE[0]}")
-MODS=(can can-raw can-dev vcan)   # wanted modules; deps are resolved from .modinfo
+# wanted modules (deps are resolved from .modinfo); sch_tbf gives vcan2 its slow transmit queue
+MODS=(can can-raw can-dev vcan sch_tbf)
 
 die() { echo "acevm: $*" >&2; exit 125; }
 skip() { echo "acevm: skipped: $*" >&2; exit 77; }
@@ -82,7 +84,7 @@ mkcpio() { (cd "$1" && find . -mindepth 1 | LC_ALL=C sort | cpio -o -H newc -R 0
 # ---------------------------------------------------------------- cache: kernel
 build_kernel() {
     local k=$CACHE/kernel
-    [ -f "$k/.done" ] && return 0
+    [ -f "$k/.done" ] && [ "$(cat "$k/.done")" = "${MODS[*]}" ] && return 0
     need_pkgs xz-utils binutils
     rm -rf "$k" "$CACHE/dl"; mkdir -p "$k/modules" "$CACHE/dl"
     local pkg
@@ -119,7 +121,7 @@ build_kernel() {
     local m; for m in "${MODS[@]}"; do visit "$m"; done
     printf '%s\n' "${order[@]}" > "$k/modules/order"
     rm -rf "$CACHE/dl"
-    touch "$k/.done"
+    echo "${MODS[*]}" > "$k/.done"   # the module list: a changed list rebuilds the cache
 }
 
 # ---------------------------------------------------------------- cache: base initramfs
@@ -155,6 +157,13 @@ ip link set up vcan0 || fail "up vcan0"
 ip link add dev vcan1 type vcan || fail "add vcan1"
 ip link set vcan1 mtu 16 || fail "vcan1 mtu 16"   # vcan defaults to MTU 72 (CANFD_MTU)
 ip link set up vcan1 || fail "up vcan1"
+# vcan2: classic, behind a token bucket (64 kbit/s, 20 frames of queue). vcan itself never queues
+# (it delivers inside the write), so this is how a write meets a full transmit queue and ENOBUFS,
+# as it does on a real controller whose txqueuelen is used up.
+ip link add dev vcan2 type vcan || fail "add vcan2"
+ip link set vcan2 mtu 16 txqueuelen 20 || fail "vcan2 mtu 16"
+ip link set up vcan2 || fail "up vcan2"
+tc qdisc add dev vcan2 root tbf rate 64kbit burst 1600 limit 320 || fail "tbf on vcan2"
 [ -f /acevm/cmd ] || fail "no /acevm/cmd"
 . /acevm/cmd              # sets ACEVM_CWD and positional params: env -i VARS... BINARY ARGS...
 cd "$ACEVM_CWD" || fail "cd $ACEVM_CWD"
@@ -183,6 +192,7 @@ build_base() {
     mkdir -p "$r/lib/modules/acevm"
     # host tools (the real iproute2 ip: busybox ip cannot do "type vcan")
     add_with_libs "$r" /usr/sbin/ip
+    add_with_libs "$r" /usr/sbin/tc
     add_with_libs "$r" /usr/bin/candump
     add_with_libs "$r" /usr/bin/cansend
     for d in /usr/bin/cangen /usr/bin/cansequence; do [ -x "$d" ] && add_with_libs "$r" "$d"; done

@@ -159,5 +159,86 @@ TEST(SocketCanBus, AReceiverThatFallsBehindCountsTheKernelsDrops) {
   EXPECT_EQ(tx.counters().tx_frames + tx.counters().tx_queue_full, 2001u);
 }
 
+// vcan2 of tools/can_vm.sh sits behind a token bucket of 64 kbit/s with 1600 bytes of burst and
+// 320 bytes of queue: about 100 frames pass at once and 20 more wait, as on a controller whose
+// transmit queue is full. The write that finds it full must say so at once, not wait.
+TEST(SocketCanBus, AFullTransmitQueueIsRefusedAtOnceAndCounted) {
+  ACE_REQUIRE_CAN_INTERFACE(test::SlowVcanName());
+  SocketCanOptions options;
+  options.interface = test::SlowVcanName();
+  SocketCanBus tx(options);
+  SocketCanBus rx(options);
+  constexpr int kWrites = 400;
+  int refused = 0;
+  const std::int64_t start = MonotonicNs();
+  for (int i = 0; i < kWrites; ++i) {
+    CanFrame f = Frame(0x100, 8);
+    f.data[0] = static_cast<std::uint8_t>(i);
+    f.data[1] = static_cast<std::uint8_t>(i >> 8);
+    const CanStatus s = tx.Write(f);
+    if (s == CanStatus::kQueueFull) {
+      ++refused;
+    } else {
+      ASSERT_EQ(s, CanStatus::kOk) << ToString(s);
+    }
+  }
+  const std::int64_t took = MonotonicNs() - start;
+  // The bucket passes one frame per 2 ms: writes that waited for room would take 0.5 s here.
+  EXPECT_LT(took, 200'000'000) << "writes waited for the queue";
+  EXPECT_GT(refused, 0);
+  EXPECT_EQ(tx.counters().tx_queue_full, static_cast<std::uint64_t>(refused));
+  EXPECT_EQ(tx.counters().tx_frames + static_cast<std::uint64_t>(refused),
+            static_cast<std::uint64_t>(kWrites));
+  // Every accepted frame arrives, in order; the refused ones are gone, not sent late.
+  CanFrame got;
+  std::uint64_t received = 0;
+  int last = -1;
+  while (received < tx.counters().tx_frames && ReadWithin(rx, got) == CanStatus::kOk) {
+    const int index = got.data[0] | (got.data[1] << 8);
+    EXPECT_GT(index, last);
+    last = index;
+    ++received;
+  }
+  EXPECT_EQ(received, tx.counters().tx_frames);
+  EXPECT_EQ(ReadWithin(rx, got, 1000), CanStatus::kEmpty);
+  EXPECT_EQ(rx.counters().rx_overflows, 0u);
+  // Once the queue has drained, writes pass again on the same socket.
+  core::MonotonicClock().SleepUntil(MonotonicNs() + 100'000'000);
+  EXPECT_EQ(tx.Write(Frame(0x101, 8)), CanStatus::kOk);
+  ASSERT_EQ(ReadWithin(rx, got), CanStatus::kOk);
+  EXPECT_EQ(got.id, 0x101u);
+}
+
+// `ip link set vcan1 down` under a running bus, then up again: the kernel reports ENETDOWN once
+// to every socket bound to it (and refuses writes while it is down); after up the same sockets
+// carry frames again, without being reopened.
+TEST(SocketCanBus, AnInterfaceThatGoesDownAndUpIsReportedAndResumed) {
+  ACE_REQUIRE_CAN_INTERFACE(test::ClassicVcanName());
+  SocketCanOptions options;
+  options.interface = test::ClassicVcanName();
+  SocketCanBus tx(options);
+  SocketCanBus rx(options);
+  CanFrame got;
+  ASSERT_EQ(tx.Write(Frame(0x123, 4)), CanStatus::kOk);
+  ASSERT_EQ(ReadWithin(rx, got), CanStatus::kOk);
+
+  ASSERT_EQ(test::SetInterfaceUp(test::ClassicVcanName(), false), "");
+  struct BringUp {
+    ~BringUp() { test::SetInterfaceUp(test::ClassicVcanName(), true); }
+  } bring_up;
+  EXPECT_EQ(tx.Write(Frame(0x124, 4)), CanStatus::kDown);
+  EXPECT_EQ(tx.Write(Frame(0x125, 4)), CanStatus::kDown);
+  EXPECT_EQ(rx.Read(got), CanStatus::kDown);
+  EXPECT_EQ(rx.Read(got), CanStatus::kEmpty);
+
+  ASSERT_EQ(test::SetInterfaceUp(test::ClassicVcanName(), true), "");
+  ASSERT_EQ(tx.Write(Frame(0x126, 4)), CanStatus::kOk);
+  ASSERT_EQ(ReadWithin(rx, got), CanStatus::kOk);
+  EXPECT_EQ(got.id, 0x126u);  // nothing of what was refused while down comes late
+  EXPECT_EQ(tx.counters().tx_frames, 2u);
+  EXPECT_EQ(tx.counters().tx_errors, 2u);
+  EXPECT_EQ(rx.counters().rx_errors, 1u);
+}
+
 }  // namespace
 }  // namespace ace::io
