@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <memory>
@@ -238,6 +239,24 @@ std::int32_t Le32(const std::vector<std::uint8_t>& d, std::size_t at) {
                                    (static_cast<std::uint32_t>(d[at + 3]) << 24));
 }
 
+// CLOCK_REALTIME - CLOCK_MONOTONIC, read between two monotonic reads (the tightest of a few).
+std::int64_t RealtimeMinusMonotonicNs() {
+  std::int64_t best_width = INT64_MAX;
+  std::int64_t offset = 0;
+  for (int i = 0; i < 10; ++i) {
+    timespec a{}, r{}, b{};
+    clock_gettime(CLOCK_MONOTONIC, &a);
+    clock_gettime(CLOCK_REALTIME, &r);
+    clock_gettime(CLOCK_MONOTONIC, &b);
+    auto ns = [](const timespec& t) { return std::int64_t{t.tv_sec} * 1'000'000'000 + t.tv_nsec; };
+    if (ns(b) - ns(a) < best_width) {
+      best_width = ns(b) - ns(a);
+      offset = ns(r) - (ns(a) + ns(b)) / 2;
+    }
+  }
+  return offset;
+}
+
 double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -278,8 +297,8 @@ TEST(Cia402OverSocketCan, FourDrivesFollowTheMasterThroughTheKernel) {
 // candump, can-utils' own reader on its own socket, records the bus while the master runs; the
 // record is then checked frame by frame against what the master was asked to send: every frame
 // the rig's sockets sent is in it once (nothing lost, nothing extra), every SYNC is followed by
-// one RPDO per drive with the commanded target and one TPDO per drive before the next SYNC, and
-// no two SYNCs are closer than half a cycle (a skipped deadline is skipped, not caught up).
+// one RPDO per drive with the commanded target and one TPDO per drive before the next SYNC, no
+// SYNC is on the bus before its deadline and the SYNCs do not drift off the deadline grid.
 TEST(Cia402OverSocketCan, CandumpRecordsEverySyncAndItsAnswers) {
   ACE_REQUIRE_VCAN();
   ACE_REQUIRE_PROGRAM("candump");
@@ -309,6 +328,7 @@ TEST(Cia402OverSocketCan, CandumpRecordsEverySyncAndItsAnswers) {
   std::vector<SyncCycle> syncs;
   std::uint64_t sent_before = 0;
   io::Cia402Phase phase_before = io::Cia402Phase::kBooting;
+  const std::int64_t offset_before = RealtimeMinusMonotonicNs();
   rig.Run(
       3000,
       [&](int) {
@@ -333,6 +353,7 @@ TEST(Cia402OverSocketCan, CandumpRecordsEverySyncAndItsAnswers) {
         }
         syncs.push_back(std::move(c));
       });
+  const std::int64_t offset_after = RealtimeMinusMonotonicNs();
   ASSERT_EQ(rig.master().fault().kind, io::Cia402FaultKind::kNone);
   ASSERT_GE(rig.enabled_at(), 0);
   ASSERT_EQ(WaitExit(candump, 30'000 * kMs), 0) << "candump did not end by itself";
@@ -372,8 +393,6 @@ TEST(Cia402OverSocketCan, CandumpRecordsEverySyncAndItsAnswers) {
         close_group(next_sync - 1);
         const double period_ms = static_cast<double>(f.stamp_us - last_sync_us) / 1e3;
         periods_ms.push_back(period_ms);
-        EXPECT_GT(period_ms, 0.5) << "SYNC " << next_sync << " came " << period_ms
-                                  << " ms after the one before";
       }
       ASSERT_LT(next_sync, syncs.size()) << "more SYNCs on the bus than the master sent";
       sync_minus_deadline_us.push_back(f.stamp_us - syncs[next_sync].deadline_ns / 1000);
@@ -414,22 +433,23 @@ TEST(Cia402OverSocketCan, CandumpRecordsEverySyncAndItsAnswers) {
   EXPECT_EQ(next_sync, syncs.size()) << "SYNCs the master sent and candump saw differ";
   EXPECT_GT(compared_targets, 1000);
   // Timing from candump's own stamps (CLOCK_REALTIME) against the master's deadlines
-  // (CLOCK_MONOTONIC): each SYNC's lateness, measured from the least late one, which takes out
-  // the clocks' offset. SYNCs sit on the absolute deadline grid, so lateness does not
-  // accumulate: the last tenth of the run is as late as the first, give or take 1 ms and the
-  // clocks' rates (NTP slews CLOCK_REALTIME by at most 500 ppm).
+  // (CLOCK_MONOTONIC, moved by the clocks' offset measured around the run): no SYNC is on the
+  // bus before its deadline (a skipped deadline is skipped, not caught up early), and, the grid
+  // being absolute, lateness does not accumulate: the last tenth of the run is about as late as
+  // the first (1 ms, and whatever NTP moved the offset by during the run).
+  const double offset_drift_us = std::abs(static_cast<double>(offset_after - offset_before)) / 1e3;
   ASSERT_GE(sync_minus_deadline_us.size(), 100u);
-  const std::int64_t offset_us =
-      *std::min_element(sync_minus_deadline_us.begin(), sync_minus_deadline_us.end());
   std::vector<double> lateness_us;
   for (const std::int64_t d : sync_minus_deadline_us)
-    lateness_us.push_back(static_cast<double>(d - offset_us));
+    lateness_us.push_back(static_cast<double>(d) - static_cast<double>(offset_before) / 1e3);
+  EXPECT_GT(*std::min_element(lateness_us.begin(), lateness_us.end()), -(20.0 + offset_drift_us))
+      << "a SYNC before its deadline";
   const std::size_t tenth = lateness_us.size() / 10;
   const double early = Percentile({lateness_us.begin(), lateness_us.begin() + tenth}, 0.5);
   const double late = Percentile({lateness_us.end() - tenth, lateness_us.end()}, 0.5);
   const double span_s =
       static_cast<double>(syncs.back().deadline_ns - syncs.front().deadline_ns) * 1e-9;
-  EXPECT_LT(std::abs(late - early), 1000.0 + 500.0 * span_s)
+  EXPECT_LT(std::abs(late - early), 1000.0 + offset_drift_us)
       << "the SYNCs drift off the deadline grid: " << early << " us late at first, " << late
       << " us at the end";
   std::printf(
