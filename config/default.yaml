@@ -192,7 +192,7 @@ perception:
     seed: 1
 
 daemon:                    # ace-controller (docs/operations.md)
-  mode: sim                # live: SocketCAN and the real sensors; sim: the simulated drives (replay: not built yet)
+  mode: sim                # live: SocketCAN and the real sensors; sim: the simulated drives; replay: a sensor log (--log)
   lock_memory: true        # mlockall at start-up (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)
   arm_on_start: false      # enable the drives as soon as they are configured (sim and tests; live: a command arms)
   diagnostics_period: 0.1  # the CAN thread's timing and bus summary on /diagnostics/can [s]

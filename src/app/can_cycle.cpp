@@ -44,7 +44,7 @@ const char* ToString(Motion motion) {
 
 CanCycle::CanCycle(const AceConfig& config, core::Clock& clock)
     : clock_(&clock),
-      sim_(config.daemon.mode == DaemonMode::kSim),
+      sim_(config.daemon.mode != DaemonMode::kLive),
       period_s_(config.daemon.cycle),
       period_ns_(std::llround(config.daemon.cycle * 1e9)),
       diagnostics_every_(std::max<std::int64_t>(

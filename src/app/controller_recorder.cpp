@@ -11,7 +11,7 @@ ControllerRecorder::ControllerRecorder(const std::filesystem::path& path,
                                        const io::McapWriterOptions& options,
                                        const std::string& resolved_yaml,
                                        const std::vector<std::string>& bus_names)
-    : writer_(path, options), bus_names_(bus_names) {
+    : writer_(path, options), bus_names_(bus_names), perception_(writer_) {
   robot_channel_ = AddTypedChannel(writer_, "ace::msgs::RobotState", kRobotStateTopic);
   diagnostics_channel_ =
       AddTypedChannel(writer_, "ace::msgs::CanDiagnostics", kCanDiagnosticsTopic);
@@ -34,6 +34,10 @@ std::size_t ControllerRecorder::Drain(CanCycle& cycle) {
   }
   written_ += n;
   return n;
+}
+
+void ControllerRecorder::Record(const PerceptionOutput& output) {
+  written_ += perception_.Write(output);
 }
 
 }  // namespace ace::app

@@ -25,11 +25,8 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
                                const robot::JointDynamicsConfig& joints) {
   DaemonConfig c;
   const std::string mode = section.Choice("mode", {"live", "sim", "replay"});
-  if (mode == "replay") {
-    throw ConfigError(section.path() +
-                      ".mode: replay is not built yet (issue 7); expected live or sim");
-  }
-  c.mode = mode == "live" ? DaemonMode::kLive : DaemonMode::kSim;
+  c.mode =
+      mode == "live" ? DaemonMode::kLive : (mode == "sim" ? DaemonMode::kSim : DaemonMode::kReplay);
   c.lock_memory = section.Bool("lock_memory");
   c.arm_on_start = section.Bool("arm_on_start");
   c.diagnostics_period = section.Number("diagnostics_period", NumberRange::Closed(1e-3, 10), "s");
@@ -67,10 +64,11 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
                       "CiA 402 interpolation period 60C2h is set in ms), got " +
                       std::to_string(c.cycle) + " s");
   }
-  if (c.mode == DaemonMode::kSim && std::abs(c.cycle - joints.command_period) > 1e-12) {
-    throw ConfigError(can.path() + ".cycle: expected robot.joint_dynamics.command_period (" +
-                      std::to_string(joints.command_period) +
-                      " s) in sim mode: the simulated drives step their dynamics once per SYNC");
+  if (c.mode != DaemonMode::kLive && std::abs(c.cycle - joints.command_period) > 1e-12) {
+    throw ConfigError(
+        can.path() + ".cycle: expected robot.joint_dynamics.command_period (" +
+        std::to_string(joints.command_period) +
+        " s) in sim and replay mode: the simulated drives step their dynamics once per SYNC");
   }
   c.max_bus_load = can.Number("max_bus_load", NumberRange::Positive(1.0));
   c.boot_timeout = can.Number("boot_timeout", NumberRange::Positive(60), "s");

@@ -1,15 +1,14 @@
 // Replaying recorded camera masks through the perception pipeline, and evaluating the result
 // against the simulator's truth.
 #include "ace/app/perception_replay.hpp"
+#include "ace/app/perception_stage.hpp"
 
 #include <FrameTiming.h>
-#include <SpinMeasurement.h>
 #include <TrackedBall.h>
 #include <TriangulatedBall.h>
 #include <TruthBall.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -24,172 +23,60 @@
 #include "log_channels.hpp"
 
 namespace ace::app {
-namespace {
-
-// One recorded input, in arrival order.
-struct Input {
-  std::uint64_t log_time = 0;
-  std::size_t order = 0;  // in the file, for equal log times
-  enum class Kind { kDatagram, kSpin } kind = Kind::kDatagram;
-  std::vector<std::uint8_t> bytes;  // a datagram
-  Eigen::Vector3d w = Eigen::Vector3d::Zero();
-};
-
-Eigen::Vector3d FromArray(const std::array<double, 3>& a) {
-  return {a[0], a[1], a[2]};
-}
-
-}  // namespace
 
 PerceptionReplayReport ReplayPerception(const std::filesystem::path& in,
                                         const std::filesystem::path& out, const AceConfig& config,
                                         const std::set<int>& dropped) {
-  io::McapReader reader(in);
-  std::vector<Input> inputs;
   io::McapWriter writer(out, config.log);
   const std::uint16_t truth_channel =
       AddTypedChannel(writer, "ace::msgs::TruthBall", kTruthBallTopic);
-  const std::uint16_t point_channel =
-      AddTypedChannel(writer, "ace::msgs::TriangulatedBall", kPerceptionPointTopic);
-  const std::uint16_t state_channel =
-      AddTypedChannel(writer, "ace::msgs::TrackedBall", kPerceptionStateTopic);
+  PerceptionChannels perception(writer);
   const std::uint16_t timing_channel =
       AddTypedChannel(writer, "ace::msgs::FrameTiming", kPerceptionTimingTopic);
   writer.AddMetadata(kConfigMetadataName, {{"yaml", config.resolved_yaml}});
 
-  PerceptionReplayReport report;
-  reader.ReadMessages([&](const io::McapMessage& m) {
-    const std::string& topic = m.channel->topic;
-    if (topic == kTruthBallTopic) {
+  const PerceptionInputs inputs = ReadPerceptionInputs(in, dropped, [&](const io::McapMessage& m) {
+    if (m.channel->topic == kTruthBallTopic) {
       writer.Write(truth_channel, m.log_time_ns, m.publish_time_ns, m.data);
-    } else if (topic == kSpinTopic) {
-      msgs::SpinMeasurement spin;
-      if (!msgs::DecodeCdr(m.data, spin)) return;
-      Input input;
-      input.log_time = m.log_time_ns;
-      input.order = inputs.size();
-      input.kind = Input::Kind::kSpin;
-      input.w = FromArray(spin.w());
-      inputs.push_back(std::move(input));
-      ++report.spin_measurements;
-    } else if (topic.rfind("/camera/", 0) == 0 &&
-               m.channel->message_encoding == kCameraMaskEncoding) {
-      const auto* bytes = reinterpret_cast<const std::uint8_t*>(m.data.data());
-      // The camera id, little-endian at offset 6 (docs/protocols.md); a datagram too short for
-      // it goes on to the assembler, which counts it.
-      if (m.data.size() >= 8 && dropped.count(bytes[6] | (bytes[7] << 8))) {
-        ++report.dropped_datagrams;
-        return;
-      }
-      Input input;
-      input.log_time = m.log_time_ns;
-      input.order = inputs.size();
-      input.bytes.assign(bytes, bytes + m.data.size());
-      inputs.push_back(std::move(input));
-      ++report.datagrams;
     }
   });
-  if (report.datagrams == 0) {
-    throw std::runtime_error(in.string() +
-                             ": no camera masks (/camera/<id>/mask; record them with "
-                             "`ace-tool sim run --render cameras`)");
-  }
-  std::stable_sort(inputs.begin(), inputs.end(),
-                   [](const Input& a, const Input& b) { return a.log_time < b.log_time; });
-
-  std::vector<perception::CameraModel> rig;
-  perception::FrameAssemblerSettings assembly;
-  for (const perception::CameraCalibration& c :
-       perception::ReadRigCalibrations(config.perception.calibration)) {
-    rig.emplace_back(c);
-    assembly.camera_ids.push_back(static_cast<std::uint16_t>(c.id));
-  }
-  assembly.deadline_ns = config.perception.deadline_ns;
-  perception::FrameAssembler assembler(assembly);
-  perception::BallPipelineSettings settings = config.perception.pipeline;
-  settings.ball_radius = config.physics.ball.radius;
-  perception::BallPipeline pipeline(std::move(rig), config.physics, settings);
+  PerceptionReplayReport report;
+  report.datagrams = inputs.datagrams;
+  report.dropped_datagrams = inputs.dropped_datagrams;
+  report.spin_measurements = inputs.spin_measurements;
 
   std::vector<std::byte> buffer;
-  const auto process = [&](const perception::AssembledFrame& frame, std::int64_t now) {
-    std::int64_t exposure = 0;
-    for (const perception::AssembledMask& mask : frame.masks) {
-      if (mask.complete) {
-        exposure = mask.header.exposure_ns;
-        break;
-      }
-    }
-    if (frame.complete_masks == 0) return;
-    const double t = static_cast<double>(exposure) * 1e-9;
-    const auto begin = std::chrono::steady_clock::now();
-    const perception::BallFrameResult& result = pipeline.Process(frame, t);
-    const auto end = std::chrono::steady_clock::now();
-    const auto log_time = static_cast<std::uint64_t>(std::max<std::int64_t>(now, 0));
-    const auto publish_time = static_cast<std::uint64_t>(std::max<std::int64_t>(exposure, 0));
-    if (result.status == perception::TriangulationStatus::kOk) {
-      msgs::TriangulatedBall b;
-      b.stamp_ns(exposure);
-      b.trigger_index(frame.trigger_index);
-      b.p(ToArray(result.point.p));
-      std::array<double, 9> covariance;
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(covariance.data()) =
-          result.point.covariance;
-      b.covariance(covariance);
-      b.views(static_cast<std::uint32_t>(result.views));
-      b.inliers(static_cast<std::uint32_t>(result.point.inlier_count));
-      b.rms_px(result.point.rms);
-      b.acquisition(result.acquisition);
-      msgs::EncodeCdr(b, buffer);
-      writer.Write(point_channel, log_time, publish_time, buffer);
-    }
-    if (result.update) ++report.track_updates[static_cast<int>(*result.update)];
-    if (pipeline.tracker().Status(t) == perception::TrackStatus::kTracking) {
-      const perception::TrackedBall& s = pipeline.tracker().state();
-      msgs::TrackedBall m;
-      m.stamp_ns(ToNanoseconds(s.t));
-      m.trigger_index(frame.trigger_index);
-      m.update(result.update ? perception::ToString(*result.update) : "none");
-      m.track_length(pipeline.tracker().track_length());
-      m.p(ToArray(s.p));
-      m.v(ToArray(s.v));
-      std::array<double, 36> covariance;
-      Eigen::Map<Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(covariance.data()) = s.covariance;
-      m.covariance(covariance);
-      msgs::EncodeCdr(m, buffer);
-      writer.Write(state_channel, log_time, publish_time, buffer);
-    }
+  PerceptionStage stage(config, [&](const PerceptionOutput& o) {
+    perception.Write(o);
     msgs::FrameTiming timing;
-    timing.stamp_ns(exposure);
-    timing.trigger_index(frame.trigger_index);
-    timing.processing_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(end - begin).count());
+    timing.stamp_ns(o.exposure_ns);
+    timing.trigger_index(o.frame->trigger_index);
+    timing.processing_ns(o.processing_ns);
     msgs::EncodeCdr(timing, buffer);
-    writer.Write(timing_channel, log_time, publish_time, buffer);
-  };
-  const auto drain = [&](std::int64_t now) {
-    while (const auto frame = assembler.Pop(now))
-      process(*frame, now);
-  };
-  for (const Input& input : inputs) {
+    writer.Write(timing_channel, LogTime(o.now_ns), LogTime(o.exposure_ns), buffer);
+  });
+  for (const PerceptionInput& input : inputs.inputs) {
     const auto now = static_cast<std::int64_t>(input.log_time);
-    drain(now);  // frames whose deadline passed before this input arrived
-    if (input.kind == Input::Kind::kSpin) {
-      pipeline.tracker().SetSpin(input.w);
+    if (input.kind == PerceptionInput::Kind::kSpin) {
+      stage.SetSpin(input.w, now);
     } else {
-      assembler.Push(input.bytes, now);
-      drain(now);
+      stage.Push(input.bytes, now);
     }
   }
-  // The frames still waiting go on at their deadlines, all passed by the last arrival's.
-  if (!inputs.empty()) {
-    drain(static_cast<std::int64_t>(inputs.back().log_time) + config.perception.deadline_ns);
-  }
+  if (!inputs.inputs.empty()) stage.Flush(static_cast<std::int64_t>(inputs.inputs.back().log_time));
   writer.Close();
-  report.assembly = assembler.counts();
-  report.pipeline = pipeline.counts();
+  report.assembly = stage.assembly();
+  report.pipeline = stage.pipeline();
+  std::copy(stage.track_updates(), stage.track_updates() + perception::kTrackUpdateCount,
+            report.track_updates);
   return report;
 }
 
 namespace {
+
+Eigen::Vector3d FromArray(const std::array<double, 3>& a) {
+  return {a[0], a[1], a[2]};
+}
 
 ErrorSummary Summarise(std::vector<double> errors) {
   ErrorSummary s;

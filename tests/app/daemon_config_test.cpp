@@ -64,7 +64,6 @@ TEST(DaemonConfig, MistakesNameTheKey) {
   EXPECT_THAT(ErrorOf({"daemon.can.cycle=0.0015"}), HasSubstr("whole number of milliseconds"));
   EXPECT_THAT(ErrorOf({"daemon.can.cycle=0.002"}),
               AllOf(HasSubstr("daemon.can.cycle"), HasSubstr("command_period")));
-  EXPECT_THAT(ErrorOf({"daemon.mode=replay"}), HasSubstr("not built yet"));
   EXPECT_THAT(ErrorOf({"daemon.threads.can.priority=120"}),
               AllOf(HasSubstr("daemon.threads.can.priority"), HasSubstr("[0, 99]")));
   EXPECT_THAT(ErrorOf({"daemon.threads.can.cpus=[-1]"}), HasSubstr("daemon.threads.can.cpus"));

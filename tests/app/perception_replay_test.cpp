@@ -20,6 +20,7 @@
 #include "ace/io/mcap_writer.hpp"
 #include "ace/robot/collision.hpp"
 #include "ace/robot/kinematics.hpp"
+#include "mask_log.hpp"
 #include "source_tree.hpp"
 #include "test_scale.hpp"
 
@@ -35,25 +36,6 @@ std::filesystem::path TempPath(const std::string& name) {
 
 AceConfig Config() {
   return LoadAceConfig(std::nullopt, test::SourceTreeDataPaths());
-}
-
-// `episodes` scripted episodes with every camera's masks, as `ace-tool sim run --render
-// cameras` records them.
-void Record(const AceConfig& config, std::size_t episodes, const std::filesystem::path& path) {
-  sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits, config.sim,
-                           config.world);
-  const sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());
-  sim::ScriptedStriker striker(simulator.world(), config.world.scripted);
-  SimLogWriter log(path, config.log, config.resolved_yaml);
-  std::vector<perception::CameraModel> rig;
-  for (const auto& c : perception::ReadRigCalibrations(config.cameras.calibration))
-    rig.emplace_back(c);
-  log.EnableCameraMasks(std::move(rig), config.cameras, config.joint_dynamics.command_period,
-                        config.physics.ball.radius, config.world.robot, config.sim.seed);
-  core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
-  for (std::size_t i = 0; i < episodes; ++i)
-    simulator.RunEpisode(sampler.Sample(rng), striker, &log);
-  log.Close();
 }
 
 // Every message's bytes by topic.
@@ -72,7 +54,7 @@ class PerceptionReplay : public ::testing::Test {
   static void SetUpTestSuite() {
     log_ = new std::filesystem::path(TempPath("sim.mcap"));
     // (one episode under the sanitizers, whose unoptimised renderer is some 100 times slower)
-    Record(Config(), test::kSweepDivisor > 1 ? 1 : 8, *log_);
+    test::RecordMaskLog(Config(), test::kSweepDivisor > 1 ? 1 : 8, *log_);
   }
   static void TearDownTestSuite() {
     std::filesystem::remove(*log_);

@@ -20,9 +20,11 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "ace/io/mcap_reader.hpp"
 #include "ace/msgs/cdr.hpp"
+#include "source_tree.hpp"
 #include "tool_runner.hpp"
 
 extern char** environ;
@@ -247,13 +249,51 @@ TEST(ControllerCli, TellsTheServiceManagerReadyWatchdogAndStopping) {
   EXPECT_LT(ready - messages.begin(), stopping - messages.begin());
 }
 
+// Replay mode and `ace-tool replay diff` as a user runs them: the same log twice gives the same
+// output, which the diff confirms (exit 0); another perception setting differs, and the diff says
+// where (exit 1).
+TEST(ControllerCli, ReplaysALogTheSameEveryTimeAndTheDiffSaysWhereNot) {
+  std::string data;
+  for (const std::string& assignment : SourceTreeDataPaths())
+    data += "--set " + assignment + " ";
+  const auto log = TestDir() / "replay_in.mcap";
+  const ToolResult sim =
+      RunTool(data + "sim run --shots 1 --robot scripted --render cameras --out " + log.string());
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  std::vector<std::filesystem::path> outs;
+  for (const std::string extra : {"", "", "--set perception.pipeline.gate=5.0 "}) {
+    outs.push_back(TestDir() / ("replay_out_" + std::to_string(outs.size()) + ".mcap"));
+    const ToolResult r =
+        RunBinary("ace-controller", data + extra + "--mode replay --log " + log.string() +
+                                        " --record " + outs.back().string());
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("tracked states"), std::string::npos) << r.out;
+  }
+  const ToolResult same = RunTool("replay diff " + outs[0].string() + " " + outs[1].string());
+  EXPECT_EQ(same.status, 0) << same.out;
+  EXPECT_TRUE(nlohmann::json::parse(same.out)["identical"].get<bool>());
+  const ToolResult other = RunTool("replay diff " + outs[0].string() + " " + outs[2].string());
+  EXPECT_EQ(other.status, 1) << other.out;
+  const nlohmann::json d = nlohmann::json::parse(other.out);
+  EXPECT_NE(d["first_difference"].get<std::string>().find("/perception/"), std::string::npos)
+      << other.out;
+  EXPECT_TRUE(d.contains("a") && d.contains("b"));
+  // Leaving the perception topics out, the rest (the CAN cycle) is the same.
+  const ToolResult rest = RunTool("replay diff " + outs[0].string() + " " + outs[2].string() +
+                                  " --ignore /perception/ball_3d --ignore /perception/ball_state");
+  EXPECT_EQ(rest.status, 0) << rest.out;
+}
+
 TEST(ControllerCli, ConfigurationErrorsExitWithTwoAndNameTheKey) {
   const ToolResult bad = RunBinary("ace-controller", "--set daemon.can.cycle=0.0015");
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.err.find("daemon.can.cycle"), std::string::npos) << bad.err;
   const ToolResult replay = RunBinary("ace-controller", "--mode replay");
   EXPECT_EQ(replay.status, 2);
-  EXPECT_NE(replay.err.find("not built yet"), std::string::npos) << replay.err;
+  EXPECT_NE(replay.err.find("replay mode needs --log"), std::string::npos) << replay.err;
+  const ToolResult log = RunBinary("ace-controller", "--mode sim --log x.mcap");
+  EXPECT_EQ(log.status, 2);
+  EXPECT_NE(log.err.find("--log is for --mode replay"), std::string::npos) << log.err;
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// Reading MCAP logs for people: a summary like `mcap info`, and messages as JSON lines.
+// Reading MCAP logs for people: a summary like `mcap info`, messages as JSON lines, and where
+// two logs first differ.
 #include "log_command.hpp"
 
 #include <cstdio>
@@ -6,6 +7,7 @@
 #include <iostream>
 #include <map>
 
+#include "ace/io/mcap_diff.hpp"
 #include "ace/io/mcap_reader.hpp"
 #include "message_json.hpp"
 
@@ -87,6 +89,41 @@ int RunLogInfo(const std::filesystem::path& file, std::ostream& out) {
   out << '\n';
   PrintProblems(report, out);
   return NeededRecovery(report) ? 1 : 0;
+}
+
+namespace {
+
+nlohmann::json MessageJson(const io::McapDiffMessage& m) {
+  nlohmann::json j = {{"topic", m.topic},
+                      {"index", m.index},
+                      {"in_topic", m.in_topic},
+                      {"log_time", m.log_time_ns},
+                      {"publish_time", m.publish_time_ns}};
+  const std::optional<nlohmann::json> decoded =
+      m.schema.empty() ? std::nullopt : DecodeMessageJson(m.schema, m.data);
+  if (decoded) {
+    j["message"] = *decoded;
+  } else {
+    j["data_hex"] = Hex(m.data);
+  }
+  return j;
+}
+
+}  // namespace
+
+int RunReplayDiff(const std::filesystem::path& a, const std::filesystem::path& b,
+                  const std::set<std::string>& ignore, std::ostream& out) {
+  const io::McapDifference diff = io::DiffMcap(a, b, ignore);
+  // In reading order: the verdict and the first difference before the messages.
+  nlohmann::ordered_json j;
+  j["identical"] = diff.identical;
+  j["compared"] = diff.compared;
+  if (!diff.identical) j["first_difference"] = diff.what;
+  j["notes"] = diff.notes;
+  if (diff.a) j["a"] = MessageJson(*diff.a);
+  if (diff.b) j["b"] = MessageJson(*diff.b);
+  out << j.dump(2) << '\n';
+  return diff.identical ? 0 : 1;
 }
 
 int RunLogCat(const std::filesystem::path& file, const std::string& topic, std::ostream& out) {

@@ -156,6 +156,13 @@ int main(int argc, char** argv) {
       ->add_option("--drop-cameras", replay_drop,
                    "camera ids whose masks are left out (failed cameras)")
       ->delimiter(',');
+  CLI::App* replay_diff = replay->add_subcommand(
+      "diff", "the first difference between two MCAP logs (exit 1 when they differ)");
+  std::string diff_a, diff_b;
+  std::vector<std::string> diff_ignore;
+  replay_diff->add_option("a", diff_a, "MCAP log")->required();
+  replay_diff->add_option("b", diff_b, "MCAP log")->required();
+  replay_diff->add_option("--ignore", diff_ignore, "leave this topic out (repeatable)");
   CLI::App* eval = cli.add_subcommand("eval", "measure a replay against the truth");
   eval->require_subcommand(1);
   CLI::App* eval_perception = eval->add_subcommand(
@@ -222,6 +229,9 @@ int main(int argc, char** argv) {
     if (*replay_perception)
       return tool::RunReplayPerception(resolved, replay_in, replay_out,
                                        {replay_drop.begin(), replay_drop.end()}, std::cout);
+    if (*replay_diff)
+      return tool::RunReplayDiff(diff_a, diff_b, {diff_ignore.begin(), diff_ignore.end()},
+                                 std::cout);
     if (*eval_perception)
       return tool::RunEvalPerception(eval_file, eval_plane_x, eval_band, eval_converged, std::cout);
     if (*cat) return tool::RunLogCat(log_file, topic, std::cout);

@@ -3,6 +3,8 @@
 //   ace-controller [--config FILE] [--mode live|sim|replay] [--log IN.mcap] [--record OUT.mcap]
 //                  [--set key=value]... [--duration S] [--arm]
 //
+// Replay mode runs the log through the pipeline on a simulated clock, in this thread, as fast as
+// it goes, and ends with the log (app/controller_replay.hpp); signals then end it at once.
 // SIGTERM and SIGINT bring the robot to a controlled stop, disable the drives and flush the log.
 // Signals are taken synchronously by this thread (sigtimedwait), never in a handler, so that no
 // other thread is ever interrupted by one. Exit status: 0 after a stop, 1 when the start-up
@@ -20,6 +22,7 @@
 #include <CLI/CLI.hpp>
 
 #include "ace/app/config.hpp"
+#include "ace/app/controller_replay.hpp"
 #include "ace/app/daemon.hpp"
 #include "ace/core/clock.hpp"
 
@@ -72,13 +75,33 @@ int main(int argc, char** argv) {
   try {
     if (!mode.empty()) overrides.push_back("daemon.mode=" + mode);
     if (arm) overrides.push_back("daemon.arm_on_start=true");
-    if (!log_in.empty() && mode != "replay") {
-      std::cerr << "ace-controller: --log is for --mode replay\n";
-      return 2;
-    }
     const std::optional<std::filesystem::path> file =
         config_file.empty() ? std::nullopt : std::optional<std::filesystem::path>(config_file);
     const app::AceConfig config = app::LoadAceConfig(file, overrides);
+    const bool replay = config.daemon.mode == app::DaemonMode::kReplay;
+    if (replay != !log_in.empty()) {
+      std::cerr << "ace-controller: "
+                << (replay ? "replay mode needs --log IN.mcap" : "--log is for --mode replay")
+                << '\n';
+      return 2;
+    }
+    if (replay) {
+      pthread_sigmask(SIG_UNBLOCK, &signals, nullptr);  // one thread, nothing to stop in order
+      const app::ControllerReplayReport r = app::ReplayController(
+          config, log_in,
+          record.empty() ? std::nullopt : std::optional<std::filesystem::path>(record));
+      std::printf(
+          "ace-controller: replayed %s: %llu datagrams, %llu spin measurements, %.3f s of log; "
+          "%llu frames, %llu points, %llu tracked states; %llu cycles; recorded %llu%s%s\n",
+          log_in.c_str(), static_cast<unsigned long long>(r.datagrams),
+          static_cast<unsigned long long>(r.spin_measurements),
+          static_cast<double>(r.end_ns - r.start_ns) * 1e-9,
+          static_cast<unsigned long long>(r.frames), static_cast<unsigned long long>(r.points),
+          static_cast<unsigned long long>(r.states), static_cast<unsigned long long>(r.cycles),
+          static_cast<unsigned long long>(r.recorded),
+          r.fault.empty() ? "" : "; first fault: ", r.fault.c_str());
+      return 0;
+    }
 
     app::DaemonOptions options;
     if (!record.empty()) options.record = record;

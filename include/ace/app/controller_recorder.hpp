@@ -1,6 +1,7 @@
 // The daemon's recorder: drains the CAN thread's queues (robot state every cycle, timing and bus
-// diagnostics) into an MCAP log, on its own non-real-time thread. The log's chunks are closed
-// and flushed as they fill, so a killed daemon leaves a log readable to its last full chunk.
+// diagnostics) into an MCAP log, on its own non-real-time thread, and records the perception's
+// points and tracked states (replay mode: from the replay's one thread). The log's chunks are
+// closed and flushed as they fill, so a killed daemon leaves a log readable to its last full chunk.
 #pragma once
 
 #include <cstdint>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "ace/app/can_cycle.hpp"
+#include "ace/app/perception_stage.hpp"
 #include "ace/io/mcap_writer.hpp"
 
 namespace ace::app {
@@ -26,6 +28,9 @@ class ControllerRecorder {
 
   // Writes everything the queues hold now; returns the messages written.
   std::size_t Drain(CanCycle& cycle);
+  // /perception/ball_3d (a triangulated frame) and /perception/ball_state (while tracking),
+  // logged at the time the frame was finished.
+  void Record(const PerceptionOutput& output);
   void Close() { writer_.Close(); }
   std::uint64_t written() const { return written_; }
 
@@ -34,6 +39,7 @@ class ControllerRecorder {
   std::vector<std::string> bus_names_;
   std::uint16_t robot_channel_ = 0;
   std::uint16_t diagnostics_channel_ = 0;
+  PerceptionChannels perception_;
   std::vector<std::byte> buffer_;
   std::uint64_t written_ = 0;
 };

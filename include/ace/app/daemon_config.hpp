@@ -12,7 +12,10 @@
 
 namespace ace::app {
 
-enum class DaemonMode { kLive, kSim };
+// live: SocketCAN and the real sensors; sim: in-process buses with simulated drives, on the
+// machine's clock; replay: the same simulated drives and a recorded sensor log, on a simulated
+// clock driven by the log (app/controller_replay.hpp).
+enum class DaemonMode { kLive, kSim, kReplay };
 
 struct ThreadConfig {
   int priority = 0;       // SCHED_FIFO 1..99; 0 = SCHED_OTHER

@@ -11,13 +11,12 @@
 #include <string_view>
 
 #include "ace/app/config.hpp"
+#include "ace/app/perception_stage.hpp"
 #include "ace/perception/ball_pipeline.hpp"
 #include "ace/perception/frame_assembler.hpp"
 
 namespace ace::app {
 
-inline constexpr std::string_view kPerceptionPointTopic = "/perception/ball_3d";
-inline constexpr std::string_view kPerceptionStateTopic = "/perception/ball_state";
 inline constexpr std::string_view kPerceptionTimingTopic = "/perception/timing";
 
 struct PerceptionReplayReport {

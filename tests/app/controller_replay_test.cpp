@@ -1,0 +1,165 @@
+// ace-controller's replay mode: a simulator log with every camera's masks, run through the
+// controller's pipeline on the simulated clock. Twice the same gives the same file, byte for byte;
+// its perception output is the offline replay's; the CAN cycle ran every millisecond of the log
+// and, armed, ends with the controlled stop.
+#include "ace/app/controller_replay.hpp"
+
+#include <RobotState.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "ace/app/can_cycle.hpp"
+#include "ace/app/perception_replay.hpp"
+#include "ace/io/mcap_diff.hpp"
+#include "ace/io/mcap_reader.hpp"
+#include "ace/msgs/cdr.hpp"
+#include "mask_log.hpp"
+#include "source_tree.hpp"
+
+namespace ace::app {
+namespace {
+
+std::filesystem::path TempPath(const std::string& name) {
+  return std::filesystem::temp_directory_path() /
+         ("ace_controller_replay_test_" + std::to_string(::getpid()) + "_" + name);
+}
+
+AceConfig Config(std::vector<std::string> overrides = {}) {
+  std::vector<std::string> all = test::SourceTreeDataPaths();
+  all.push_back("daemon.mode=replay");
+  all.insert(all.end(), overrides.begin(), overrides.end());
+  return LoadAceConfig(std::nullopt, all);
+}
+
+std::string Bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::map<std::string, std::vector<std::vector<std::byte>>> Messages(
+    const std::filesystem::path& path) {
+  io::McapReader reader(path);
+  std::map<std::string, std::vector<std::vector<std::byte>>> out;
+  reader.ReadMessages([&](const io::McapMessage& m) {
+    out[m.channel->topic].emplace_back(m.data.begin(), m.data.end());
+  });
+  return out;
+}
+
+class ControllerReplay : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    log_ = new std::filesystem::path(TempPath("sim.mcap"));
+    test::RecordMaskLog(Config(), 1, *log_);
+  }
+  static void TearDownTestSuite() {
+    std::filesystem::remove(*log_);
+    delete log_;
+  }
+  static std::filesystem::path* log_;
+};
+std::filesystem::path* ControllerReplay::log_ = nullptr;
+
+TEST_F(ControllerReplay, TheSameLogAndConfigurationGiveTheSameFile) {
+  const AceConfig config = Config();
+  const auto a = TempPath("a.mcap");
+  const auto b = TempPath("b.mcap");
+  const ControllerReplayReport ra = ReplayController(config, *log_, a);
+  const ControllerReplayReport rb = ReplayController(config, *log_, b);
+  EXPECT_GT(ra.points, 100u);
+  EXPECT_EQ(ra.recorded, rb.recorded);
+  const std::string bytes_a = Bytes(a);
+  ASSERT_FALSE(bytes_a.empty());
+  EXPECT_TRUE(bytes_a == Bytes(b)) << "two replays wrote different files";
+  const io::McapDifference same = io::DiffMcap(a, b);
+  EXPECT_TRUE(same.identical) << same.what;
+  EXPECT_EQ(same.compared, ra.recorded);
+
+  // Another configuration of the perception changes the output, and the diff finds where.
+  const auto c = TempPath("c.mcap");
+  ReplayController(Config({"perception.pipeline.gate=5.0"}), *log_, c);
+  const io::McapDifference other = io::DiffMcap(a, c);
+  EXPECT_FALSE(other.identical);
+  EXPECT_THAT(other.what, ::testing::HasSubstr("/perception/"));
+  EXPECT_THAT(other.notes, ::testing::Contains(::testing::HasSubstr("ace.config")));
+  for (const auto& p : {a, b, c})
+    std::filesystem::remove(p);
+}
+
+TEST_F(ControllerReplay, ThePerceptionOutputIsTheOfflineReplays) {
+  const AceConfig config = Config();
+  const auto controller = TempPath("controller.mcap");
+  const auto offline = TempPath("offline.mcap");
+  ReplayController(config, *log_, controller);
+  ReplayPerception(*log_, offline, config);
+  auto from_controller = Messages(controller);
+  auto from_offline = Messages(offline);
+  for (const std::string_view topic : {kPerceptionPointTopic, kPerceptionStateTopic}) {
+    const std::string t(topic);
+    EXPECT_FALSE(from_controller[t].empty()) << t;
+    EXPECT_TRUE(from_controller[t] == from_offline[t]) << t;
+  }
+  std::filesystem::remove(controller);
+  std::filesystem::remove(offline);
+}
+
+TEST_F(ControllerReplay, TheCanCycleRunsEveryMillisecondAndStopsUnderControlAtTheEnd) {
+  const auto out = TempPath("armed.mcap");
+  const ControllerReplayReport r =
+      ReplayController(Config({"daemon.arm_on_start=true"}), *log_, out);
+  EXPECT_TRUE(r.fault.empty()) << r.fault;
+  io::McapReader reader(out);
+  std::vector<msgs::RobotState> states;
+  std::vector<std::uint64_t> times;
+  reader.ReadMessages(
+      [&](const io::McapMessage& m) {
+        msgs::RobotState s;
+        ASSERT_TRUE(msgs::DecodeCdr(m.data, s));
+        states.push_back(s);
+        times.push_back(m.log_time_ns);
+      },
+      "/robot/state");
+  ASSERT_EQ(states.size(), r.cycles);
+  // The simulated clock misses nothing: one state per millisecond, from the first deadline.
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    ASSERT_EQ(times[k], static_cast<std::uint64_t>(r.start_ns) + (k + 1) * 1'000'000) << k;
+  }
+  EXPECT_GE(static_cast<double>(r.cycles) * 1e-3,
+            0.9 * static_cast<double>(r.end_ns - r.start_ns) * 1e-9);
+  bool armed = false;
+  for (const msgs::RobotState& s : states)
+    armed = armed || s.motion() == static_cast<std::uint8_t>(Motion::kArmed);
+  EXPECT_TRUE(armed);
+  EXPECT_EQ(states.back().motion(), static_cast<std::uint8_t>(Motion::kDisarmed));
+  for (const std::uint8_t d : states.back().drive_state())
+    EXPECT_EQ(d, 1) << "switch on disabled";
+  std::filesystem::remove(out);
+}
+
+TEST(ControllerReplayInput, ALogWithoutMasksIsAClearError) {
+  const auto empty = TempPath("empty.mcap");
+  {
+    io::McapWriter writer(empty, {});
+    writer.Close();
+  }
+  try {
+    ReplayController(Config(), empty, std::nullopt);
+    FAIL() << "replayed a log without masks";
+  } catch (const std::runtime_error& e) {
+    EXPECT_THAT(e.what(), ::testing::AllOf(::testing::HasSubstr(empty.string()),
+                                           ::testing::HasSubstr("no camera masks")));
+  }
+  std::filesystem::remove(empty);
+}
+
+}  // namespace
+}  // namespace ace::app

@@ -1,0 +1,37 @@
+// A simulator log with every camera's mask datagrams, as `ace-tool sim run --render cameras`
+// records it: the input of the perception and controller replay tests.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <vector>
+
+#include "ace/app/config.hpp"
+#include "ace/app/sim_log.hpp"
+#include "ace/perception/camera_model.hpp"
+#include "ace/sim/episode.hpp"
+#include "ace/sim/shots.hpp"
+
+namespace ace::test {
+
+// `episodes` scripted episodes with every camera's masks, as `ace-tool sim run --render
+// cameras` records them.
+inline void RecordMaskLog(const app::AceConfig& config, std::size_t episodes,
+                          const std::filesystem::path& path) {
+  sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits, config.sim,
+                           config.world);
+  const sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());
+  sim::ScriptedStriker striker(simulator.world(), config.world.scripted);
+  app::SimLogWriter log(path, config.log, config.resolved_yaml);
+  std::vector<perception::CameraModel> rig;
+  for (const auto& c : perception::ReadRigCalibrations(config.cameras.calibration))
+    rig.emplace_back(c);
+  log.EnableCameraMasks(std::move(rig), config.cameras, config.joint_dynamics.command_period,
+                        config.physics.ball.radius, config.world.robot, config.sim.seed);
+  core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
+  for (std::size_t i = 0; i < episodes; ++i)
+    simulator.RunEpisode(sampler.Sample(rng), striker, &log);
+  log.Close();
+}
+
+}  // namespace ace::test
