@@ -45,16 +45,6 @@ std::string Bytes(const std::filesystem::path& path) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-std::map<std::string, std::vector<std::vector<std::byte>>> Messages(
-    const std::filesystem::path& path) {
-  io::McapReader reader(path);
-  std::map<std::string, std::vector<std::vector<std::byte>>> out;
-  reader.ReadMessages([&](const io::McapMessage& m) {
-    out[m.channel->topic].emplace_back(m.data.begin(), m.data.end());
-  });
-  return out;
-}
-
 class ControllerReplay : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -101,8 +91,8 @@ TEST_F(ControllerReplay, ThePerceptionOutputIsTheOfflineReplays) {
   const auto offline = TempPath("offline.mcap");
   ReplayController(config, *log_, controller);
   ReplayPerception(*log_, offline, config);
-  auto from_controller = Messages(controller);
-  auto from_offline = Messages(offline);
+  auto from_controller = test::MessagesByTopic(controller);
+  auto from_offline = test::MessagesByTopic(offline);
   for (const std::string_view topic : {kPerceptionPointTopic, kPerceptionStateTopic}) {
     const std::string t(topic);
     EXPECT_FALSE(from_controller[t].empty()) << t;

@@ -1,13 +1,17 @@
 // A simulator log with every camera's mask datagrams, as `ace-tool sim run --render cameras`
-// records it: the input of the perception and controller replay tests.
+// records it: the input of the perception and controller replay tests; and a log's messages by
+// topic, to compare their outputs.
 #pragma once
 
 #include <cstddef>
 #include <filesystem>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "ace/app/config.hpp"
 #include "ace/app/sim_log.hpp"
+#include "ace/io/mcap_reader.hpp"
 #include "ace/perception/camera_model.hpp"
 #include "ace/sim/episode.hpp"
 #include "ace/sim/shots.hpp"
@@ -32,6 +36,17 @@ inline void RecordMaskLog(const app::AceConfig& config, std::size_t episodes,
   for (std::size_t i = 0; i < episodes; ++i)
     simulator.RunEpisode(sampler.Sample(rng), striker, &log);
   log.Close();
+}
+
+// Every message's bytes by topic.
+inline std::map<std::string, std::vector<std::vector<std::byte>>> MessagesByTopic(
+    const std::filesystem::path& path) {
+  io::McapReader reader(path);
+  std::map<std::string, std::vector<std::vector<std::byte>>> out;
+  reader.ReadMessages([&](const io::McapMessage& m) {
+    out[m.channel->topic].emplace_back(m.data.begin(), m.data.end());
+  });
+  return out;
 }
 
 }  // namespace ace::test

@@ -38,17 +38,6 @@ AceConfig Config() {
   return LoadAceConfig(std::nullopt, test::SourceTreeDataPaths());
 }
 
-// Every message's bytes by topic.
-std::map<std::string, std::vector<std::vector<std::byte>>> Messages(
-    const std::filesystem::path& path) {
-  io::McapReader reader(path);
-  std::map<std::string, std::vector<std::vector<std::byte>>> out;
-  reader.ReadMessages([&](const io::McapMessage& m) {
-    out[m.channel->topic].emplace_back(m.data.begin(), m.data.end());
-  });
-  return out;
-}
-
 class PerceptionReplay : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -93,8 +82,8 @@ TEST_F(PerceptionReplay, TheMasksAreRecordedInOrderAndReplayedBitForBit) {
   ReplayPerception(*log_, b, config);
   EXPECT_GT(report.datagrams, 500u);
   EXPECT_GT(report.spin_measurements, 50u);
-  auto ma = Messages(a);
-  auto mb = Messages(b);
+  auto ma = test::MessagesByTopic(a);
+  auto mb = test::MessagesByTopic(b);
   ASSERT_GT(ma[std::string(kPerceptionPointTopic)].size(), 50u);
   EXPECT_EQ(ma[std::string(kPerceptionPointTopic)], mb[std::string(kPerceptionPointTopic)]);
   EXPECT_EQ(ma[std::string(kPerceptionStateTopic)], mb[std::string(kPerceptionStateTopic)]);
