@@ -201,6 +201,7 @@ daemon:                    # ace-controller (docs/operations.md)
     supervisor: {priority: 0, cpus: []}
     recorder:   {priority: 0, cpus: []}
     telemetry:  {priority: 0, cpus: []}
+    perception: {priority: 70, cpus: []}
   supervisor:
     period: 0.02           # how often heartbeats are checked and WATCHDOG=1 sent [s]
     stale_after: 0.1       # a thread whose heartbeat is older than this is stale: no WATCHDOG=1 [s]
@@ -226,6 +227,9 @@ daemon:                    # ace-controller (docs/operations.md)
       wrist_1:       {bus: can1, node: 6, counts_per_unit: 100000, velocity_offset: true}
       wrist_2:       {bus: can1, node: 7, counts_per_unit: 100000, velocity_offset: true}
       wrist_3:       {bus: can1, node: 8, counts_per_unit: 100000, velocity_offset: true}
+  perception:              # the cameras' mask datagrams over UDP (live and sim; replay reads them from --log)
+    address: 0.0.0.0       # the IPv4 address the receiver binds
+    ports: []              # one UDP port per stream ([] = no perception thread; 0 = any free port, for tests)
   telemetry:               # Fast DDS: robot state and diagnostics out, commands in (docs/operations.md)
     enabled: true
     domain: 0              # the DDS domain id (ace-tool dds --domain must match)

@@ -39,8 +39,8 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
 
   PerceptionStage perception(config, [&](const PerceptionOutput& o) {
     ++report.frames;
-    if (o.result->status == perception::TriangulationStatus::kOk) ++report.points;
-    if (o.state != nullptr) ++report.states;
+    if (o.result.status == perception::TriangulationStatus::kOk) ++report.points;
+    if (o.tracking) ++report.states;
     if (recorder) recorder->Record(o);
   });
 

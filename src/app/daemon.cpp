@@ -24,7 +24,8 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       options_(std::move(options)),
       clock_(&clock),
       cycle_(std::make_unique<CanCycle>(config_, clock)),
-      supervisor_(Ns(config.daemon.stale_after)) {
+      supervisor_(Ns(config.daemon.stale_after)),
+      perception_samples_(config.daemon.recorder_queue) {
   if (options_.record) {
     std::vector<std::string> names;
     for (const CanBusConfig& b : config_.daemon.buses)
@@ -40,10 +41,28 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
     telemetry_ =
         std::make_unique<ControllerTelemetry>(config_.daemon.telemetry_domain, *cycle_, names);
   }
+  if (!config_.daemon.perception_ports.empty()) {
+    perception::MaskReceiverSettings receiving;
+    receiving.address = config_.daemon.perception_address;
+    receiving.ports = config_.daemon.perception_ports;
+    receiver_ = std::make_unique<perception::MaskReceiver>(receiving);
+    perception_ = std::make_unique<PerceptionStage>(config_, [this](const PerceptionOutput& o) {
+      ++frames_;
+      if (o.result.status == perception::TriangulationStatus::kOk) ++points_;
+      if (recorder_ && !perception_samples_.TryPush(o)) {
+        perception_dropped_.fetch_add(1, std::memory_order_relaxed);
+      }
+    });
+  }
   cycle_->EnableRecording(recorder_ != nullptr);
   can_heartbeat_ = &supervisor_.Register("can");
   if (recorder_) recorder_heartbeat_ = &supervisor_.Register("recorder");
   if (telemetry_) telemetry_heartbeat_ = &supervisor_.Register("telemetry");
+  if (perception_) perception_heartbeat_ = &supervisor_.Register("perception");
+}
+
+std::vector<std::uint16_t> Daemon::perception_ports() const {
+  return receiver_ ? receiver_->ports() : std::vector<std::uint16_t>{};
 }
 
 Daemon::~Daemon() {
@@ -96,6 +115,13 @@ std::vector<std::string> Daemon::Start() {
       TelemetryThread();
     });
   }
+  if (perception_) {
+    ++expected;
+    threads_.emplace_back([this, set_up, &d] {
+      set_up("perception", d.perception_thread, 0);
+      PerceptionThread();
+    });
+  }
   while (threads_set_up_.load(std::memory_order_acquire) < expected)
     std::this_thread::yield();
   const std::lock_guard<std::mutex> lock(warnings_mutex);
@@ -141,6 +167,28 @@ void Daemon::CanThread() {
   can_done_.store(true, std::memory_order_release);
 }
 
+void Daemon::PerceptionThread() {
+  // Waits at most a millisecond for datagrams, so that a frame missing a camera is finished at
+  // its deadline (1 ms by default) even when nothing else arrives.
+  constexpr int kWaitMs = 1;
+  for (;;) {
+    const bool last = can_done_.load(std::memory_order_acquire);
+    receiver_->Wait(kWaitMs);
+    const std::int64_t now = clock_->NowNs();
+    perception_heartbeat_->Beat(now);
+    perception_->Receive(*receiver_, now);
+    if (last) {
+      // Stopping loses nothing that arrived: what the sockets hold, then the frames still
+      // waiting for a camera, finished as at their deadline.
+      while (receiver_->Wait(0))
+        perception_->Receive(*receiver_, clock_->NowNs());
+      perception_->Flush(clock_->NowNs());
+      break;
+    }
+  }
+  perception_done_.store(true, std::memory_order_release);
+}
+
 void Daemon::RecorderThread() {
   const std::int64_t period = 5 * core::kNsPerMs;
   bool failed = false;
@@ -150,6 +198,9 @@ void Daemon::RecorderThread() {
     if (!failed) {
       try {
         recorder_->Drain(*cycle_);
+        PerceptionOutput o;
+        while (perception_samples_.TryPop(o))
+          recorder_->Record(o);
       } catch (const std::exception& e) {
         // A full disk must not take the robot down with it: say so once, then keep the queues
         // drained (the CAN thread counts what they refuse) and go on without a log.
@@ -157,8 +208,19 @@ void Daemon::RecorderThread() {
         failed = true;
       }
     }
-    if (failed) cycle_->DiscardRecorded();
-    if (last) break;
+    if (failed) {
+      cycle_->DiscardRecorded();
+      PerceptionOutput o;
+      while (perception_samples_.TryPop(o)) {
+      }
+    }
+    // The perception's last frames come after the CAN thread's end: wait for its thread too.
+    if (last && (!perception_ || perception_done_.load(std::memory_order_acquire))) {
+      PerceptionOutput o;
+      while (!failed && perception_samples_.TryPop(o))
+        recorder_->Record(o);
+      break;
+    }
     clock_->SleepUntil(clock_->NowNs() + period);
   }
   try {
@@ -239,7 +301,10 @@ void Daemon::SupervisorThread() {
     }
     const bool recorder_finished = !recorder_ || recorder_done_.load(std::memory_order_acquire);
     const bool telemetry_finished = !telemetry_ || telemetry_done_.load(std::memory_order_acquire);
-    if (can_done_.load(std::memory_order_acquire) && recorder_finished && telemetry_finished) {
+    const bool perception_finished =
+        !perception_ || perception_done_.load(std::memory_order_acquire);
+    if (can_done_.load(std::memory_order_acquire) && recorder_finished && telemetry_finished &&
+        perception_finished) {
       break;
     }
   }
@@ -260,7 +325,10 @@ DaemonSummary Daemon::Join() {
   summary_.period_min_ns = period.min_ns();
   summary_.period_max_ns = period.max_ns();
   summary_.recorded = recorder_ ? recorder_->written() : 0;
-  summary_.dropped = cycle_->dropped();
+  summary_.dropped = cycle_->dropped() + perception_dropped_.load(std::memory_order_relaxed);
+  if (receiver_) summary_.datagrams = receiver_->counts().datagrams;
+  summary_.frames = frames_;
+  summary_.points = points_;
   summary_.fault = summary_fault_;
   return summary_;
 }

@@ -1,5 +1,7 @@
 #include "ace/app/daemon_config.hpp"
 
+#include <arpa/inet.h>
+
 #include <cmath>
 
 namespace ace::app {
@@ -36,6 +38,7 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
   c.supervisor_thread = ParseThread(threads.Child("supervisor"));
   c.recorder_thread = ParseThread(threads.Child("recorder"));
   c.telemetry_thread = ParseThread(threads.Child("telemetry"));
+  c.perception_thread = ParseThread(threads.Child("perception"));
   threads.ExpectNoOtherKeys();
 
   const ConfigNode supervisor = section.Child("supervisor");
@@ -49,6 +52,17 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
   const ConfigNode recorder = section.Child("recorder");
   c.recorder_queue = static_cast<std::size_t>(recorder.Integer("queue", 16, 1 << 20));
   recorder.ExpectNoOtherKeys();
+
+  const ConfigNode perception = section.Child("perception");
+  c.perception_address = perception.String("address");
+  in_addr parsed{};
+  if (inet_pton(AF_INET, c.perception_address.c_str(), &parsed) != 1) {
+    throw ConfigError(perception.path() + ".address: expected an IPv4 address such as 0.0.0.0, got '" +
+                      c.perception_address + "'");
+  }
+  for (const std::int64_t port : perception.IntegerList("ports", 0, 65535))
+    c.perception_ports.push_back(static_cast<std::uint16_t>(port));
+  perception.ExpectNoOtherKeys();
 
   const ConfigNode telemetry = section.Child("telemetry");
   c.telemetry = telemetry.Bool("enabled");

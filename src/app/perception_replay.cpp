@@ -50,7 +50,7 @@ PerceptionReplayReport ReplayPerception(const std::filesystem::path& in,
     perception.Write(o);
     msgs::FrameTiming timing;
     timing.stamp_ns(o.exposure_ns);
-    timing.trigger_index(o.frame->trigger_index);
+    timing.trigger_index(o.trigger_index);
     timing.processing_ns(o.processing_ns);
     msgs::EncodeCdr(timing, buffer);
     writer.Write(timing_channel, LogTime(o.now_ns), LogTime(o.exposure_ns), buffer);

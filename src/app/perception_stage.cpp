@@ -89,25 +89,25 @@ PerceptionInputs ReadPerceptionInputs(const std::filesystem::path& in, const std
 msgs::TriangulatedBall ToTriangulatedBallMessage(const PerceptionOutput& o) {
   msgs::TriangulatedBall b;
   b.stamp_ns(o.exposure_ns);
-  b.trigger_index(o.frame->trigger_index);
-  b.p(ToArray(o.result->point.p));
+  b.trigger_index(o.trigger_index);
+  b.p(ToArray(o.result.point.p));
   std::array<double, 9> covariance;
   Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(covariance.data()) =
-      o.result->point.covariance;
+      o.result.point.covariance;
   b.covariance(covariance);
-  b.views(static_cast<std::uint32_t>(o.result->views));
-  b.inliers(static_cast<std::uint32_t>(o.result->point.inlier_count));
-  b.rms_px(o.result->point.rms);
-  b.acquisition(o.result->acquisition);
+  b.views(static_cast<std::uint32_t>(o.result.views));
+  b.inliers(static_cast<std::uint32_t>(o.result.point.inlier_count));
+  b.rms_px(o.result.point.rms);
+  b.acquisition(o.result.acquisition);
   return b;
 }
 
 msgs::TrackedBall ToTrackedBallMessage(const PerceptionOutput& o) {
-  const perception::TrackedBall& s = *o.state;
+  const perception::TrackedBall& s = o.state;
   msgs::TrackedBall m;
   m.stamp_ns(ToNanoseconds(s.t));
-  m.trigger_index(o.frame->trigger_index);
-  m.update(o.result->update ? perception::ToString(*o.result->update) : "none");
+  m.trigger_index(o.trigger_index);
+  m.update(o.result.update ? perception::ToString(*o.result.update) : "none");
   m.track_length(o.track_length);
   m.p(ToArray(s.p));
   m.v(ToArray(s.v));
@@ -126,12 +126,12 @@ std::size_t PerceptionChannels::Write(const PerceptionOutput& o) {
   const std::uint64_t log_time = LogTime(o.now_ns);
   const std::uint64_t publish_time = LogTime(o.exposure_ns);
   std::size_t n = 0;
-  if (o.result->status == perception::TriangulationStatus::kOk) {
+  if (o.result.status == perception::TriangulationStatus::kOk) {
     msgs::EncodeCdr(ToTriangulatedBallMessage(o), buffer_);
     writer_->Write(point_, log_time, publish_time, buffer_);
     ++n;
   }
-  if (o.state != nullptr) {
+  if (o.tracking) {
     msgs::EncodeCdr(ToTrackedBallMessage(o), buffer_);
     writer_->Write(state_, log_time, publish_time, buffer_);
     ++n;
@@ -153,6 +153,12 @@ PerceptionStage::PerceptionStage(const AceConfig& config,
 void PerceptionStage::Push(std::span<const std::uint8_t> datagram, std::int64_t now_ns) {
   Drain(now_ns);  // frames whose deadline passed before this datagram arrived
   assembler_.Push(datagram, now_ns);
+  Drain(now_ns);
+}
+
+void PerceptionStage::Receive(perception::MaskReceiver& receiver, std::int64_t now_ns) {
+  Drain(now_ns);
+  receiver.Receive(now_ns, assembler_);
   Drain(now_ns);
 }
 
@@ -181,12 +187,13 @@ void PerceptionStage::Process(const perception::AssembledFrame& frame, std::int6
   const auto end = std::chrono::steady_clock::now();
   if (result.update) ++track_updates_[static_cast<int>(*result.update)];
   PerceptionOutput output;
-  output.frame = &frame;
+  output.trigger_index = frame.trigger_index;
   output.exposure_ns = exposure;
   output.now_ns = now_ns;
-  output.result = &result;
+  output.result = result;
   if (pipeline_.tracker().Status(t) == perception::TrackStatus::kTracking) {
-    output.state = &pipeline_.tracker().state();
+    output.tracking = true;
+    output.state = pipeline_.tracker().state();
     output.track_length = pipeline_.tracker().track_length();
   }
   output.processing_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(end - begin).count();

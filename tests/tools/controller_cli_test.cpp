@@ -10,11 +10,15 @@
 #include <unistd.h>
 
 #include <RobotState.h>
+#include <TriangulatedBall.h>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <thread>
 #include <vector>
@@ -282,6 +286,95 @@ TEST(ControllerCli, ReplaysALogTheSameEveryTimeAndTheDiffSaysWhereNot) {
   const ToolResult rest = RunTool("replay diff " + outs[0].string() + " " + outs[2].string() +
                                   " --ignore /perception/ball_3d --ignore /perception/ball_state");
   EXPECT_EQ(rest.status, 0) << rest.out;
+}
+
+// The perception thread in sim mode, fed over real UDP: thirty frames' mask datagrams, sent as
+// the cameras would (a frame every 5 ms), come out as recorded /perception/ball_3d points, the
+// same frames and (within 1 cm: without the earlier frames' track, the candidates may be chosen
+// otherwise) the same positions as the offline replay of the whole log gives.
+TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
+  std::vector<std::string> data_args;
+  std::string data;
+  for (const std::string& assignment : SourceTreeDataPaths()) {
+    data_args.insert(data_args.end(), {"--set", assignment});
+    data += "--set " + assignment + " ";
+  }
+  const auto log = TestDir() / "udp_in.mcap";
+  const auto offline = TestDir() / "udp_offline.mcap";
+  const auto recorded = TestDir() / "udp_recorded.mcap";
+  ASSERT_EQ(
+      RunTool(data + "sim run --shots 1 --robot scripted --render cameras --out " + log.string())
+          .status,
+      0);
+  ASSERT_EQ(RunTool(data + "replay perception --log " + log.string() + " --out " + offline.string())
+                .status,
+            0);
+  std::map<std::uint64_t, std::array<double, 3>> expected;
+  {
+    io::McapReader reader(offline);
+    reader.ReadMessages(
+        [&](const io::McapMessage& m) {
+          msgs::TriangulatedBall b;
+          if (expected.size() < 30 && msgs::DecodeCdr(m.data, b))
+            expected[b.trigger_index()] = b.p();
+        },
+        "/perception/ball_3d");
+  }
+  ASSERT_EQ(expected.size(), 30u);
+  std::map<std::uint64_t, std::vector<std::vector<std::byte>>> datagrams;  // by trigger
+  {
+    io::McapReader reader(log);
+    reader.ReadMessages([&](const io::McapMessage& m) {
+      if (m.channel->message_encoding != "ace.mask.v1" || m.data.size() < 16) return;
+      std::uint64_t trigger = 0;
+      for (int i = 0; i < 8; ++i)
+        trigger |= static_cast<std::uint64_t>(m.data[8 + i]) << (8 * i);
+      if (expected.count(trigger)) datagrams[trigger].emplace_back(m.data.begin(), m.data.end());
+    });
+  }
+
+  std::vector<std::string> args = data_args;
+  args.insert(
+      args.end(),
+      {"--set", "daemon.perception.ports=[0]", "--set", "perception.pipeline.deadline=1.0", "--set",
+       "daemon.telemetry.enabled=false", "--record", recorded.string(), "--duration", "60"});
+  Controller controller(args);
+  ASSERT_TRUE(controller.WaitFor("port(s) ", 30)) << controller.err();
+  const std::string err = controller.err();
+  const int port = std::stoi(err.substr(err.find("port(s) ") + 8));
+  const int sender = socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(sender, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(port));
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  for (const auto& [trigger, frame] : datagrams) {
+    for (const auto& d : frame) {
+      ASSERT_EQ(
+          sendto(sender, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof(to)),
+          static_cast<ssize_t>(d.size()));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  close(sender);
+  controller.Signal(SIGTERM);
+  ASSERT_EQ(controller.Wait(60), 0) << controller.err();
+
+  std::map<std::uint64_t, std::array<double, 3>> got;
+  io::McapReader reader(recorded);
+  reader.ReadMessages(
+      [&](const io::McapMessage& m) {
+        msgs::TriangulatedBall b;
+        ASSERT_TRUE(msgs::DecodeCdr(m.data, b));
+        got[b.trigger_index()] = b.p();
+      },
+      "/perception/ball_3d");
+  ASSERT_EQ(got.size(), expected.size());
+  for (const auto& [trigger, p] : expected) {
+    ASSERT_TRUE(got.count(trigger)) << "trigger " << trigger;
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(got[trigger][i], p[i], 0.01) << "trigger " << trigger;
+  }
 }
 
 TEST(ControllerCli, ConfigurationErrorsExitWithTwoAndNameTheKey) {

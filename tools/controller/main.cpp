@@ -35,12 +35,13 @@ void PrintSummary(const app::DaemonSummary& s) {
   std::printf(
       "ace-controller: %llu cycles, %llu missed; wake-up latency p50 %.0f us, p99 %.0f us, max "
       "%.0f us; period p50 %.0f us, p99 %.0f us, min %.0f us, max %.0f us; recorded %llu, "
-      "dropped %llu%s%s\n",
+      "dropped %llu; %llu datagrams, %llu frames, %llu points%s%s\n",
       static_cast<unsigned long long>(s.cycles), static_cast<unsigned long long>(s.missed_cycles),
       us(s.wake_p50_ns), us(s.wake_p99_ns), us(s.wake_max_ns), us(s.period_p50_ns),
       us(s.period_p99_ns), us(s.period_min_ns), us(s.period_max_ns),
       static_cast<unsigned long long>(s.recorded), static_cast<unsigned long long>(s.dropped),
-      s.fault.empty() ? "" : "; first fault: ", s.fault.c_str());
+      static_cast<unsigned long long>(s.datagrams), static_cast<unsigned long long>(s.frames),
+      static_cast<unsigned long long>(s.points), s.fault.empty() ? "" : "; first fault: ", s.fault.c_str());
 }
 
 }  // namespace
@@ -114,6 +115,14 @@ int main(int argc, char** argv) {
         text += (text.empty() ? "" : "; ") + w;
       std::cerr << "ace-controller: warning: running without real-time guarantees: " << text
                 << '\n';
+    }
+    const std::vector<std::uint16_t> ports = daemon.perception_ports();
+    if (!ports.empty()) {
+      std::string text;
+      for (const std::uint16_t p : ports)
+        text += (text.empty() ? "" : ", ") + std::to_string(p);
+      std::cerr << "ace-controller: perception: mask datagrams on UDP "
+                << config.daemon.perception_address << " port(s) " << text << '\n';
     }
     const std::int64_t end_ns =
         duration > 0 ? clock.NowNs() + static_cast<std::int64_t>(duration * 1e9) : -1;

@@ -6,8 +6,10 @@
 //
 // Threads: `can` (the 1 kHz CanCycle on absolute deadlines), `supervisor` (heartbeats,
 // watchdog, status lines), `recorder` (MCAP, when recording), `telemetry` (Fast DDS, when
-// enabled). The caller's thread waits for
-// signals (tools/controller/main.cpp) and calls RequestStop().
+// enabled), `perception` (the cameras' mask datagrams over UDP through the PerceptionStage,
+// when daemon.perception.ports is set). The caller's thread waits for signals
+// (tools/controller/main.cpp) and calls RequestStop(). Replay mode does not use this class: it
+// runs the same stages in one thread (controller_replay.hpp).
 #pragma once
 
 #include <atomic>
@@ -23,8 +25,11 @@
 #include "ace/app/config.hpp"
 #include "ace/app/controller_recorder.hpp"
 #include "ace/app/controller_telemetry.hpp"
+#include "ace/app/perception_stage.hpp"
 #include "ace/app/supervisor.hpp"
 #include "ace/core/clock.hpp"
+#include "ace/core/spsc_queue.hpp"
+#include "ace/perception/mask_receiver.hpp"
 
 namespace ace::app {
 
@@ -40,6 +45,9 @@ struct DaemonSummary {
   std::int64_t period_p50_ns = 0, period_p99_ns = 0, period_min_ns = 0, period_max_ns = 0;
   std::uint64_t recorded = 0;
   std::uint64_t dropped = 0;
+  std::uint64_t datagrams = 0;  // mask datagrams received
+  std::uint64_t frames = 0;     // frames the perception finished
+  std::uint64_t points = 0;     // of them, triangulated
   bool startup_failed = false;
   std::string fault;  // the first fault of any bus, "" if none
 };
@@ -61,12 +69,16 @@ class Daemon {
   DaemonSummary Join();
 
   CanCycle& can_cycle() { return *cycle_; }
+  // The perception's bound UDP ports (the kernel's choice where 0 was configured); empty
+  // without a perception thread.
+  std::vector<std::uint16_t> perception_ports() const;
 
  private:
   void CanThread();
   void SupervisorThread();
   void RecorderThread();
   void TelemetryThread();
+  void PerceptionThread();
 
   AceConfig config_;
   DaemonOptions options_;
@@ -78,11 +90,18 @@ class Daemon {
   Heartbeat* can_heartbeat_ = nullptr;
   Heartbeat* recorder_heartbeat_ = nullptr;
   Heartbeat* telemetry_heartbeat_ = nullptr;
+  Heartbeat* perception_heartbeat_ = nullptr;
+  std::unique_ptr<perception::MaskReceiver> receiver_;
+  std::unique_ptr<PerceptionStage> perception_;
+  core::SpscQueue<PerceptionOutput> perception_samples_;  // to the recorder
+  std::atomic<std::uint64_t> perception_dropped_{0};
+  std::uint64_t frames_ = 0, points_ = 0;  // the perception thread's
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> ready_{false};  // every bus configured once
   std::atomic<bool> can_done_{false};
   std::atomic<bool> recorder_done_{false};
   std::atomic<bool> telemetry_done_{false};
+  std::atomic<bool> perception_done_{false};
   std::atomic<bool> finished_{false};
   std::vector<std::thread> threads_;
   std::vector<std::string> warnings_;

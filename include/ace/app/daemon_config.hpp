@@ -49,6 +49,10 @@ struct DaemonConfig {
   double stale_after = 0.1;         // [s]
   std::size_t recorder_queue = 4096;
   ThreadConfig telemetry_thread;
+  ThreadConfig perception_thread;
+  // The cameras' mask datagrams over UDP (live and sim mode; replay reads them from the log).
+  std::string perception_address = "0.0.0.0";
+  std::vector<std::uint16_t> perception_ports;  // empty: no perception thread; 0: any free port
   bool telemetry = true;
   int telemetry_domain = 0;
   double telemetry_period = 0.01;  // [s]

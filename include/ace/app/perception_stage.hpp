@@ -25,6 +25,7 @@
 #include "ace/perception/ball_pipeline.hpp"
 #include "ace/perception/camera_model.hpp"
 #include "ace/perception/frame_assembler.hpp"
+#include "ace/perception/mask_receiver.hpp"
 
 namespace ace::app {
 
@@ -53,14 +54,16 @@ PerceptionInputs ReadPerceptionInputs(
     const std::filesystem::path& in, const std::set<int>& dropped = {},
     const std::function<void(const io::McapMessage&)>& other = {});
 
-// What one finished frame gave.
+// What one finished frame gave: a value (no pointers, nothing allocated), so that it can cross
+// from the perception thread to the recorder and telemetry through bounded queues.
 struct PerceptionOutput {
-  const perception::AssembledFrame* frame = nullptr;
+  std::uint64_t trigger_index = 0;
   std::int64_t exposure_ns = 0;  // the frame's exposure time (its first complete mask's)
   std::int64_t now_ns = 0;       // when it was finished: the arrival that completed it, or its
                                  // deadline
-  const perception::BallFrameResult* result = nullptr;
-  const perception::TrackedBall* state = nullptr;  // the track's state, while it is tracking
+  perception::BallFrameResult result;
+  bool tracking = false;          // the track's state follows
+  perception::TrackedBall state;  // at the frame's exposure
   std::uint32_t track_length = 0;
   std::int64_t processing_ns = 0;  // wall time of the pipeline on this frame
 };
@@ -97,6 +100,8 @@ class PerceptionStage {
   // input itself (a datagram may complete a frame).
   void Push(std::span<const std::uint8_t> datagram, std::int64_t now_ns);
   void SetSpin(const Eigen::Vector3d& w, std::int64_t now_ns);
+  // Everything the receiver's sockets hold, arriving at `now_ns`, and the frames it finishes.
+  void Receive(perception::MaskReceiver& receiver, std::int64_t now_ns);
   // Finishes every frame whose deadline is at or before `now_ns`.
   void Drain(std::int64_t now_ns);
   // Finishes the frames still waiting: their deadlines, all passed by the last arrival's.
