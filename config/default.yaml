@@ -213,7 +213,9 @@ daemon:                    # ace-controller (docs/operations.md)
     boot_timeout: 2.0      # drives must send their boot-up message within this [s]
     sdo_timeout: 0.05      # each configuration SDO must be answered within this [s]
     heartbeat_ms: 100      # the drives' heartbeat producer time (1017h) [ms]
-    heartbeat_timeout: 0.35  # a drive silent for this long is lost [s]
+    heartbeat_timeout: 0.35  # a drive silent for this long is lost [s]; also the drives' time for the master's
+    master_node: 127       # the master's own heartbeat (0x700 + this), consumed by every drive (1016h); 0 = none
+    master_heartbeat_ms: 50  # its period [ms]; a drive that misses it for heartbeat_timeout quick-stops (6007h = 3)
     max_missed_feedback: 10  # cycles in a row without a drive's TPDO before it is a fault
     buses:                 # live: SocketCAN interfaces; sim: in-process buses with the same timing
       can0: {interface: can0, bitrate: 1000000, data_bitrate: 5000000, fd: true}

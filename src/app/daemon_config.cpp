@@ -89,6 +89,13 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
   c.sdo_timeout = can.Number("sdo_timeout", NumberRange::Positive(10), "s");
   c.heartbeat_ms = static_cast<int>(can.Integer("heartbeat_ms", 1, 65535));
   c.heartbeat_timeout = can.Number("heartbeat_timeout", NumberRange::Positive(60), "s");
+  c.master_node = static_cast<int>(can.Integer("master_node", 0, 127));
+  c.master_heartbeat_ms = static_cast<int>(can.Integer("master_heartbeat_ms", 1, 65535));
+  if (c.master_node != 0 && c.master_heartbeat_ms * 1e-3 >= c.heartbeat_timeout) {
+    throw ConfigError(can.path() + ".master_heartbeat_ms: expected less than heartbeat_timeout (" +
+                      std::to_string(c.heartbeat_timeout) +
+                      " s), the drives' consumer time for it");
+  }
   if (c.heartbeat_timeout <= c.heartbeat_ms * 1e-3) {
     throw ConfigError(can.path() + ".heartbeat_timeout: expected more than heartbeat_ms (" +
                       std::to_string(c.heartbeat_ms) + " ms)");
@@ -137,6 +144,10 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
                         ", got \"" + bus + "\"");
     }
     drive.node = static_cast<std::uint8_t>(d.Integer("node", 1, 127));
+    if (drive.node == c.master_node) {
+      throw ConfigError(d.path() + ".node: " + std::to_string(drive.node) +
+                        " is the master's (daemon.can.master_node)");
+    }
     for (const DriveConfig& other : c.drives) {
       if (other.bus == drive.bus && other.node == drive.node) {
         throw ConfigError(d.path() + ".node: " + std::to_string(drive.node) +
@@ -176,6 +187,8 @@ io::Cia402MasterOptions MasterOptions(const DaemonConfig& config, std::size_t bu
   o.sdo_timeout_ns = std::llround(config.sdo_timeout * 1e9);
   o.heartbeat_ms = static_cast<std::uint16_t>(config.heartbeat_ms);
   o.heartbeat_timeout_ns = std::llround(config.heartbeat_timeout * 1e9);
+  o.master_node = static_cast<std::uint8_t>(config.master_node);
+  o.master_heartbeat_ms = static_cast<std::uint16_t>(config.master_heartbeat_ms);
   o.max_missed_feedback = config.max_missed_feedback;
   o.max_bus_load = config.max_bus_load;
   for (const DriveConfig& d : config.drives) {

@@ -1,5 +1,6 @@
 #include "ace/io/cia402_master.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 #include <stdexcept>
@@ -129,6 +130,19 @@ Cia402Master::Cia402Master(CanBus& bus, core::Clock& clock, Cia402MasterOptions 
     throw std::invalid_argument(where + "the heartbeat timeout must exceed the producer time");
   }
   std::set<int> nodes;
+  if (options_.master_node > canopen::kMaxNodeId) {
+    throw std::invalid_argument(where + "master node id " + std::to_string(options_.master_node) +
+                                " is outside 1..127 (0: no master heartbeat)");
+  }
+  if (options_.master_node != 0) {
+    nodes.insert(options_.master_node);
+    if (options_.master_heartbeat_ms == 0 ||
+        std::int64_t{options_.master_heartbeat_ms} * 1'000'000 >= options_.heartbeat_timeout_ns) {
+      throw std::invalid_argument(
+          where + "the master's heartbeat period must be positive and below the drives' " +
+          "consumer time (the heartbeat timeout)");
+    }
+  }
   for (const Cia402DriveConfig& d : options_.drives) {
     if (d.node < 1 || d.node > canopen::kMaxNodeId) {
       throw std::invalid_argument(where + "drive " + d.name + ": node id " +
@@ -136,7 +150,8 @@ Cia402Master::Cia402Master(CanBus& bus, core::Clock& clock, Cia402MasterOptions 
     }
     if (!nodes.insert(d.node).second) {
       throw std::invalid_argument(where + "drive " + d.name + ": node id " +
-                                  std::to_string(d.node) + " is used twice");
+                                  std::to_string(d.node) + " is used twice" +
+                                  (d.node == options_.master_node ? " (by the master)" : ""));
     }
     if (!(d.counts_per_unit > 0.0) || !std::isfinite(d.counts_per_unit)) {
       throw std::invalid_argument(where + "drive " + d.name + ": counts_per_unit must be > 0");
@@ -171,6 +186,13 @@ void Cia402Master::BuildScript(Drive& drive) const {
   };
   using namespace cia402;
   add(canopen::kHeartbeatProducerTime, 0, options_.heartbeat_ms, 2);
+  if (options_.master_node != 0) {
+    const auto consumer_ms =
+        static_cast<std::uint32_t>(std::min<std::int64_t>(options_.heartbeat_timeout_ns / 1'000'000, 0xFFFF));
+    add(canopen::kHeartbeatConsumerTime, 1,
+        (static_cast<std::uint32_t>(options_.master_node) << 16) | consumer_ms, 4);
+    add(kAbortConnectionOption, 0, static_cast<std::uint16_t>(kAbortConnectionQuickStop), 2);
+  }
   add(kModesOfOperation, 0, static_cast<std::uint8_t>(kCyclicSynchronousPosition), 1);
   add(kInterpolationTimePeriod, 1, static_cast<std::uint32_t>(options_.cycle_ns / 1'000'000), 1);
   add(kInterpolationTimePeriod, 2, static_cast<std::uint8_t>(-3), 1);  // 10^-3 s
@@ -250,8 +272,17 @@ void Cia402Master::Cycle(std::span<const DriveSetpoint> setpoints) {
     started_ = true;
     phase_start_ns_ = now;
     reset_sent_ns_ = now;
+    next_master_heartbeat_ns_ = now;
     Send(canopen::NmtFrame(canopen::NmtCommand::kResetCommunication, 0));
     return;
+  }
+  // The master's heartbeat, once the drives' reset is out, while the bus carries frames.
+  if (options_.master_node != 0 && now >= next_master_heartbeat_ns_ &&
+      bus_->state() != CanBusState::kBusOff) {
+    const bool sent =
+        Send(canopen::HeartbeatFrame(options_.master_node, canopen::NmtState::kOperational));
+    next_master_heartbeat_ns_ = now + std::int64_t{options_.master_heartbeat_ms} * 1'000'000;
+    if (!sent) return;
   }
   for (Drive& d : drives_)
     d.position_this_cycle = false;

@@ -50,6 +50,8 @@ void SimulatedCia402Drive::BootUp() {
   rpdo_ = {};
   tpdo_ = {};
   heartbeat_ms_ = 0;
+  consumer_ = 0;
+  consuming_ = false;
   Send(canopen::HeartbeatFrame(options_.node, canopen::NmtState::kBootUp));
 }
 
@@ -62,6 +64,7 @@ void SimulatedCia402Drive::Poll() {
   while (bus_->Read(frame) == io::CanStatus::kOk) {
     if (!silent_) Handle(frame);
   }
+  if (!silent_) CheckConsumedHeartbeat();
   const std::int64_t now = clock_->NowNs();
   if (heartbeat_ms_ > 0 && now >= next_heartbeat_ns_) {
     Send(canopen::HeartbeatFrame(options_.node, nmt_));
@@ -75,6 +78,32 @@ void SimulatedCia402Drive::InjectFault(std::uint16_t error_code) {
   Send(canopen::EmergencyFrame(options_.node, {error_code, 0x01}));
 }
 
+void SimulatedCia402Drive::CheckConsumedHeartbeat() {
+  const std::int64_t timeout_ns = std::int64_t{consumer_ & 0xFFFF} * 1'000'000;
+  if (!consuming_ || timeout_ns == 0 ||
+      clock_->NowNs() - consumed_heartbeat_ns_ <= timeout_ns) {
+    return;
+  }
+  // CiA 301: the error is signalled once, and monitoring resumes with the next heartbeat.
+  consuming_ = false;
+  ++counters_.heartbeat_timeouts;
+  Send(canopen::EmergencyFrame(options_.node, {canopen::kEmcyHeartbeat, 0x11}));
+  const bool enabled = state_ == cia402::State::kOperationEnabled;
+  switch (abort_connection_) {
+    case 1:
+      InjectFault(canopen::kEmcyHeartbeat);
+      break;
+    case 2:
+      state_ = cia402::State::kSwitchOnDisabled;
+      break;
+    case cia402::kAbortConnectionQuickStop:
+      if (enabled) state_ = cia402::State::kQuickStopActive;
+      break;
+    default:
+      break;
+  }
+}
+
 void SimulatedCia402Drive::Handle(const io::CanFrame& frame) {
   if (const auto nmt = canopen::DecodeNmt(frame)) {
     if (nmt->node == 0 || nmt->node == options_.node) HandleNmt(*nmt);
@@ -82,6 +111,12 @@ void SimulatedCia402Drive::Handle(const io::CanFrame& frame) {
   }
   if (frame.id == canopen::kSyncId && !frame.extended) {
     if (nmt_ == canopen::NmtState::kOperational) OnSync();
+    return;
+  }
+  const std::uint32_t consumed = (consumer_ >> 16) & 0x7F;
+  if (consumed != 0 && frame.id == canopen::kHeartbeatBase + consumed && !frame.extended) {
+    consuming_ = true;
+    consumed_heartbeat_ns_ = clock_->NowNs();
     return;
   }
   if (frame.id == canopen::kSdoRxBase + options_.node) {
@@ -161,6 +196,31 @@ std::uint32_t SimulatedCia402Drive::Sdo(bool write, const canopen::SdoAddress& a
     if (k < 0 || k >= 2) return nullptr;
     return tx ? &tpdo_[static_cast<std::size_t>(k)] : &rpdo_[static_cast<std::size_t>(k)];
   };
+  if (index == canopen::kHeartbeatConsumerTime) {
+    if (sub == 0) {
+      if (write) return canopen::kSdoAbortReadOnly;
+      value = 1;
+      return 0;
+    }
+    if (sub != 1) return canopen::kSdoAbortNoObject;
+    if (write) {
+      consumer_ = value;
+      consuming_ = false;
+    } else {
+      value = consumer_;
+    }
+    return 0;
+  }
+  if (index == cia402::kAbortConnectionOption && sub == 0) {
+    if (write) {
+      const auto option = static_cast<std::int16_t>(value);
+      if (option < 0 || option > 3) return canopen::kSdoAbortValueRange;
+      abort_connection_ = option;
+    } else {
+      value = static_cast<std::uint16_t>(abort_connection_);
+    }
+    return 0;
+  }
   if (index == canopen::kHeartbeatProducerTime && sub == 0) {
     if (write) {
       heartbeat_ms_ = static_cast<std::uint16_t>(value);

@@ -64,6 +64,12 @@ TEST(DaemonConfig, MistakesNameTheKey) {
   EXPECT_THAT(ErrorOf({"daemon.can.cycle=0.0015"}), HasSubstr("whole number of milliseconds"));
   EXPECT_THAT(ErrorOf({"daemon.can.cycle=0.002"}),
               AllOf(HasSubstr("daemon.can.cycle"), HasSubstr("command_period")));
+  EXPECT_THAT(ErrorOf({"daemon.can.drives.elbow.node=127"}),
+              AllOf(HasSubstr("daemon.can.drives.elbow.node"), HasSubstr("master")));
+  EXPECT_THAT(ErrorOf({"daemon.can.master_heartbeat_ms=400"}),
+              AllOf(HasSubstr("daemon.can.master_heartbeat_ms"), HasSubstr("heartbeat_timeout")));
+  EXPECT_THAT(ErrorOf({"daemon.perception.address=localhost"}),
+              AllOf(HasSubstr("daemon.perception.address"), HasSubstr("IPv4")));
   EXPECT_THAT(ErrorOf({"daemon.threads.can.priority=120"}),
               AllOf(HasSubstr("daemon.threads.can.priority"), HasSubstr("[0, 99]")));
   EXPECT_THAT(ErrorOf({"daemon.threads.can.cpus=[-1]"}), HasSubstr("daemon.threads.can.cpus"));

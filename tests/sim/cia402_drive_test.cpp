@@ -197,6 +197,73 @@ TEST(Cia402Master, ASilentDriveIsAFaultAndTheOthersQuickStop) {
   EXPECT_EQ(bus.drives[0]->state(), State::kSwitchOnDisabled);
 }
 
+// The master stops (its process died, its thread hangs, its cable is out): no more SYNC and no
+// more of its heartbeat. Each drive consumes that heartbeat (1016h, the master's heartbeat
+// timeout as consumer time), so after 350 ms it sends EMCY 8130h and quick-stops (6007h = 3)
+// by itself; and the heartbeat, not SYNC, is what it watches: while the master lives a drive
+// keeps its state however long SYNC pauses.
+TEST(Cia402Master, DrivesQuickStopByThemselvesWhenTheMastersHeartbeatStops) {
+  Bus bus(MasterOptions(2, true, false));
+  BringUp(bus);
+  for (int k = 0; k < 500; ++k)
+    bus.Cycle();
+  for (const auto& d : bus.drives) {
+    EXPECT_EQ(d->state(), State::kOperationEnabled);
+    EXPECT_EQ(d->counters().heartbeat_timeouts, 0u);
+  }
+  io::InProcessCanNode& listener = bus.network.AddNode();
+  // The master stops: the drives go on polling the bus.
+  int stopped_after_ms = -1;
+  for (int ms = 1; ms <= 1000 && stopped_after_ms < 0; ++ms) {
+    bus.clock.Advance(kMs);
+    for (auto& d : bus.drives)
+      d->Poll();
+    if (bus.drives[0]->state() == State::kQuickStopActive) stopped_after_ms = ms;
+  }
+  // Its last heartbeat came within 50 ms before it stopped; the consumer time is 350 ms.
+  EXPECT_GE(stopped_after_ms, 300);
+  EXPECT_LE(stopped_after_ms, 352);
+  for (const auto& d : bus.drives) {
+    EXPECT_EQ(d->state(), State::kQuickStopActive);
+    EXPECT_EQ(d->counters().heartbeat_timeouts, 1u);
+  }
+  int heartbeat_emergencies = 0;
+  io::CanFrame f;
+  bus.clock.Advance(kMs);  // the EMCYs' time on the wire
+  while (listener.Read(f) == io::CanStatus::kOk) {
+    for (std::uint8_t node = 1; node <= 2; ++node) {
+      const auto e = io::canopen::DecodeEmergency(f, node);
+      if (e && e->error_code == io::canopen::kEmcyHeartbeat) ++heartbeat_emergencies;
+    }
+  }
+  EXPECT_EQ(heartbeat_emergencies, 2);
+}
+
+TEST(Cia402Master, TheMasterHeartbeatAndConsumerAreConfiguredAndChecked) {
+  Bus bus(MasterOptions(2, true, false));
+  BringUp(bus);
+  io::InProcessCanNode& listener = bus.network.AddNode();
+  int heartbeats = 0;
+  for (int k = 0; k < 200; ++k) {
+    bus.Cycle();
+    io::CanFrame f;
+    while (listener.Read(f) == io::CanStatus::kOk) {
+      if (f.id == io::canopen::kHeartbeatBase + 127) {
+        ASSERT_EQ(f.len, 1);
+        EXPECT_EQ(f.data[0], 0x05);  // operational
+        ++heartbeats;
+      }
+    }
+  }
+  EXPECT_EQ(heartbeats, 4);  // every 50 ms
+  auto options = MasterOptions(2, true, false);
+  options.drives[1].node = 127;
+  EXPECT_THROW(Bus{options}, std::invalid_argument);  // the master's node id
+  options = MasterOptions(2, true, false);
+  options.master_heartbeat_ms = 400;  // not below the 350 ms consumer time
+  EXPECT_THROW(Bus{options}, std::invalid_argument);
+}
+
 TEST(Cia402Master, BusOffIsAFault) {
   Bus bus(MasterOptions(1, true, false));
   BringUp(bus);

@@ -403,6 +403,7 @@ TEST(Cia402OverSocketCan, CandumpRecordsEverySyncAndItsAnswers) {
     if (next_sync == 0) continue;  // start-up: NMT, boot-ups, SDOs
     const SyncCycle& cycle = syncs[next_sync - 1];
     const std::uint32_t node = f.id & 0x7F;
+    if (f.id == io::canopen::kHeartbeatBase + rig.master().options().master_node) continue;
     if (node < 1 || node > static_cast<std::uint32_t>(rig.drives())) {
       ADD_FAILURE() << "frame " << std::hex << f.id << " from no drive";
       continue;

@@ -62,6 +62,8 @@ struct DaemonConfig {
   double sdo_timeout = 0.05;  // [s]
   int heartbeat_ms = 100;
   double heartbeat_timeout = 0.35;  // [s]
+  int master_node = 127;            // the master's heartbeat, consumed by the drives (0: none)
+  int master_heartbeat_ms = 50;
   int max_missed_feedback = 10;
   std::vector<CanBusConfig> buses;
   std::vector<DriveConfig> drives;  // in the robot's joint order

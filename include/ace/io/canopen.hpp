@@ -25,6 +25,10 @@ inline constexpr int kMaxNodeId = 127;
 
 // Objects of the communication profile used here.
 inline constexpr std::uint16_t kHeartbeatProducerTime = 0x1017;  // u16, ms
+// Heartbeat consumer times: sub 1.. u32, bits 16-23 the producer's node id, bits 0-15 the time
+// [ms] after which its silence is an error (0 = not monitored); sub 0 the entries (CiA 301).
+inline constexpr std::uint16_t kHeartbeatConsumerTime = 0x1016;
+inline constexpr std::uint16_t kEmcyHeartbeat = 0x8130;  // life guard or heartbeat error
 inline constexpr std::uint16_t kRpdoCommunication = 0x1400;      // + PDO number - 1
 inline constexpr std::uint16_t kRpdoMapping = 0x1600;
 inline constexpr std::uint16_t kTpdoCommunication = 0x1800;

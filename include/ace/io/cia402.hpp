@@ -17,6 +17,10 @@ inline constexpr std::uint16_t kVelocityActual = 0x606C;
 inline constexpr std::uint16_t kTargetPosition = 0x607A;
 inline constexpr std::uint16_t kVelocityOffset = 0x60B1;
 inline constexpr std::uint16_t kInterpolationTimePeriod = 0x60C2;  // sub 1 value, sub 2 10^x s
+// What the drive does when its connection is lost (a heartbeat consumer timeout, bus-off): i16,
+// 0 nothing, 1 fault, 2 disable voltage, 3 quick stop (CiA 402).
+inline constexpr std::uint16_t kAbortConnectionOption = 0x6007;
+inline constexpr std::int16_t kAbortConnectionQuickStop = 3;
 inline constexpr std::int8_t kCyclicSynchronousPosition = 8;
 
 // The states of CiA 402's power drive system state machine (figure "state machine").

@@ -40,6 +40,11 @@ struct Cia402MasterOptions {
   std::int64_t sdo_timeout_ns = 50'000'000;
   std::uint16_t heartbeat_ms = 100;                 // producer time set on every drive (1017h)
   std::int64_t heartbeat_timeout_ns = 350'000'000;  // silence after which a drive is lost
+  // The master's own heartbeat, which every drive consumes (1016h) with heartbeat_timeout_ns as
+  // its consumer time: a master that stops (crashed, hung, unplugged) is noticed by the drives,
+  // which then quick-stop (6007h = 3). 0 = none.
+  std::uint8_t master_node = 127;
+  std::uint16_t master_heartbeat_ms = 50;
   // A drive in quick stop gets quick stop until it is this slow (drive units are converted);
   // only then disable voltage, so that the drive's own ramp is never cut short.
   double standstill_velocity = 1e-3;
@@ -166,6 +171,7 @@ class Cia402Master {
   Cia402MasterCounters counters_;
   bool started_ = false;
   std::int64_t reset_sent_ns_ = 0;
+  std::int64_t next_master_heartbeat_ns_ = 0;
   bool was_running_ = false;
   std::int64_t phase_start_ns_ = 0;
   bool enable_requested_ = false;

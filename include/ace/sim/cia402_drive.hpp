@@ -2,8 +2,10 @@
 // master as a real drive would (boot-up, NMT, expedited SDO on a small object dictionary, PDO
 // mapping, synchronous PDOs, heartbeat, EMCY, the power drive system's state machine) and moves
 // its joint with the simulator's joint dynamics (robot::JointDynamics), one step per SYNC in
-// cyclic synchronous position mode. Fault injection for tests: a drive fault with an EMCY, a
-// silent drive (no heartbeat, no PDOs).
+// cyclic synchronous position mode. It consumes the master's heartbeat (1016h) and, when that
+// falls silent for the consumer time, sends EMCY 8130h and acts on 6007h (quick stop, disable
+// voltage or fault), as a real drive protects itself from a dead master. Fault injection for
+// tests: a drive fault with an EMCY, a silent drive (no heartbeat, no PDOs).
 #pragma once
 
 #include <array>
@@ -32,6 +34,7 @@ struct Cia402DriveCounters {
   std::uint64_t sdo_aborts = 0;
   std::uint64_t rpdos = 0;
   std::uint64_t ignored_frames = 0;
+  std::uint64_t heartbeat_timeouts = 0;  // the consumed heartbeat fell silent
 };
 
 class SimulatedCia402Drive {
@@ -77,6 +80,7 @@ class SimulatedCia402Drive {
   void HandleSdo(const io::canopen::SdoMessage& request);
   void OnSync();
   void BootUp();
+  void CheckConsumedHeartbeat();
   // Reads or writes an object the PDOs may map, by its mapping entry.
   std::uint32_t ReadMapped(std::uint32_t entry) const;
   void WriteMapped(std::uint32_t entry, std::uint32_t value);
@@ -94,6 +98,10 @@ class SimulatedCia402Drive {
   io::cia402::State state_ = io::cia402::State::kSwitchOnDisabled;
   std::int8_t mode_ = 0;
   std::uint16_t heartbeat_ms_ = 0;
+  std::uint32_t consumer_ = 0;  // 1016h:01, node << 16 | time [ms]
+  std::int16_t abort_connection_ = 1;  // 6007h (the profile's default: fault)
+  bool consuming_ = false;             // from the first consumed heartbeat until a timeout
+  std::int64_t consumed_heartbeat_ns_ = 0;
   std::int64_t next_heartbeat_ns_ = 0;
   std::uint8_t interpolation_period_ = 1;
   std::int8_t interpolation_exponent_ = -3;
