@@ -54,6 +54,9 @@ msgs::CanDiagnostics ToMessage(const DiagnosticsSample& d, const std::vector<std
     bus.tx_queue_full(s.bus.tx_queue_full);
     bus.rx_overflows(s.bus.rx_overflows);
     bus.error_frames(s.bus.error_frames);
+    bus.controller_overflows(s.bus.controller_overflows);
+    bus.bus_off_events(s.bus.bus_off_events);
+    bus.restarts(s.bus.restarts);
     bus.unexpected_frames(s.master.unexpected_frames);
     bus.malformed_frames(s.master.malformed_frames);
     bus.emergencies(s.master.emergencies);

@@ -192,6 +192,9 @@ CanStatus SocketCanBus::Read(CanFrame& out) {
         kernel_drops_ = drops;
       }
     }
+    // Ancillary data cut short (no room for a stamp or the drop count): the frame is good, its
+    // stamp falls back to the read time below; counted, since a stamp was lost.
+    if ((msg.msg_flags & MSG_CTRUNC) != 0) ++counters_.rx_errors;
     if (n != static_cast<ssize_t>(CAN_MTU) && n != static_cast<ssize_t>(CANFD_MTU)) {
       ++counters_.rx_errors;
       continue;
@@ -237,6 +240,9 @@ void SocketCanBus::HandleErrorFrame(std::uint32_t can_id, const std::uint8_t* da
   }
   if ((can_id & CAN_ERR_CRTL) != 0) {
     const std::uint8_t crtl = data[1];
+    if ((crtl & (CAN_ERR_CRTL_RX_OVERFLOW | CAN_ERR_CRTL_TX_OVERFLOW)) != 0) {
+      ++counters_.controller_overflows;
+    }
     if ((crtl & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) != 0) {
       state_ = CanBusState::kErrorPassive;
     } else if ((crtl & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) != 0) {

@@ -240,5 +240,41 @@ TEST(SocketCanBus, AnInterfaceThatGoesDownAndUpIsReportedAndResumed) {
   EXPECT_EQ(rx.counters().rx_errors, 1u);
 }
 
+// The controller's error reports (here injected as a driver would send them): warning and
+// passive set the state, an RX overflow is counted, bus-off refuses writes until the restart.
+// None of them comes out of Read as a frame.
+TEST(SocketCanBus, ControllerErrorReportsSetTheBusStateAndAreCounted) {
+  const std::string name = test::ClassicVcanName();
+  ACE_REQUIRE_CAN_INTERFACE(name);
+  SocketCanOptions options;
+  options.interface = name;
+  SocketCanBus bus(options);
+  std::uint64_t seen = 0;
+  auto report = [&](std::uint32_t error_class, std::uint8_t status) {
+    ASSERT_EQ(test::InjectErrorFrame(name, error_class, status), "");
+    CanFrame got;
+    for (int i = 0; i < 100000 && bus.counters().error_frames == seen; ++i)
+      ASSERT_EQ(bus.Read(got), CanStatus::kEmpty);
+    ASSERT_EQ(bus.counters().error_frames, ++seen) << "the error report never arrived";
+  };
+  report(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_WARNING);
+  EXPECT_EQ(bus.state(), CanBusState::kErrorWarning);
+  report(CAN_ERR_CRTL, CAN_ERR_CRTL_TX_PASSIVE);
+  EXPECT_EQ(bus.state(), CanBusState::kErrorPassive);
+  report(CAN_ERR_CRTL, CAN_ERR_CRTL_RX_OVERFLOW);
+  EXPECT_EQ(bus.counters().controller_overflows, 1u);
+  EXPECT_EQ(bus.state(), CanBusState::kErrorPassive);
+  report(CAN_ERR_BUSOFF, 0);
+  EXPECT_EQ(bus.state(), CanBusState::kBusOff);
+  EXPECT_EQ(bus.counters().bus_off_events, 1u);
+  EXPECT_EQ(bus.Write(Frame(0x123, 2)), CanStatus::kBusOff);
+  report(CAN_ERR_RESTARTED, 0);
+  EXPECT_EQ(bus.state(), CanBusState::kErrorActive);
+  EXPECT_EQ(bus.counters().restarts, 1u);
+  EXPECT_EQ(bus.Write(Frame(0x123, 2)), CanStatus::kOk);
+  EXPECT_EQ(bus.counters().rx_frames, 0u);
+  EXPECT_EQ(bus.counters().rx_errors, 0u);
+}
+
 }  // namespace
 }  // namespace ace::io

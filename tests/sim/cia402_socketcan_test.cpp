@@ -561,5 +561,26 @@ TEST(Cia402OverSocketCan, AnInterfaceGoingDownUnderTheMasterStopsTheDrives) {
   }
 }
 
+// Bus-off reported by the controller (injected as its driver would) under the running master: a
+// bus fault, and nothing more is sent, not even the quick stop (the drives' heartbeat consumer
+// stops them: docs/can.md).
+TEST(Cia402OverSocketCan, BusOffFromTheControllerIsABusFault) {
+  ACE_REQUIRE_CAN_INTERFACE(test::ClassicVcanName());
+  KernelBusRig rig(test::ClassicVcanName(), false, 1);
+  std::uint64_t sent_at_bus_off = 0;
+  rig.Run(1500, {}, [&](int k) {
+    if (sent_at_bus_off == 0 && rig.enabled_at() >= 0 && k > rig.enabled_at() + 100) {
+      ASSERT_EQ(test::InjectErrorFrame(test::ClassicVcanName(), CAN_ERR_BUSOFF), "");
+      sent_at_bus_off = rig.master_bus().counters().tx_frames;
+    }
+  });
+  ASSERT_GT(sent_at_bus_off, 0u);
+  EXPECT_EQ(rig.master().phase(), io::Cia402Phase::kFault);
+  EXPECT_EQ(rig.master().fault().kind, io::Cia402FaultKind::kBusOff);
+  EXPECT_EQ(rig.master_bus().state(), io::CanBusState::kBusOff);
+  // At most the cycle that was under way when the report arrived sent anything after it.
+  EXPECT_LE(rig.master_bus().counters().tx_frames, sent_at_bus_off + 3);
+}
+
 }  // namespace
 }  // namespace ace::sim
