@@ -47,6 +47,7 @@ ControllerTelemetry::ControllerTelemetry(int domain, CanCycle& cycle,
       participant_(domain, "ace-controller"),
       robot_(participant_, io::DdsTopicName(kRobotStateTopic), io::DdsQos::kTelemetry),
       diagnostics_(participant_, io::DdsTopicName(kCanDiagnosticsTopic), io::DdsQos::kTelemetry),
+      ball_(participant_, io::DdsTopicName(kPerceptionStateTopic), io::DdsQos::kTelemetry),
       commands_(participant_, io::DdsTopicName(kCommandTopic), io::DdsQos::kCommand),
       results_(participant_, io::DdsTopicName(kCommandResultTopic), io::DdsQos::kCommand) {}
 
@@ -58,6 +59,9 @@ int ControllerTelemetry::Step(bool publish_robot) {
     if (diagnostics_.Write(ToMessage(cycle_->latest_diagnostics().Front(), bus_names_))) {
       ++published_;
     }
+  }
+  if (ball_source_ != nullptr && ball_source_->Take() && ball_source_->Front().tracking) {
+    if (ball_.Write(ToTrackedBallMessage(ball_source_->Front()))) ++published_;
   }
   int handled = 0;
   msgs::Command command;

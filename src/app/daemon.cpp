@@ -52,7 +52,9 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       if (recorder_ && !perception_samples_.TryPush(o)) {
         perception_dropped_.fetch_add(1, std::memory_order_relaxed);
       }
+      latest_ball_.Write(o);
     });
+    if (telemetry_) telemetry_->SetBallSource(&latest_ball_);
   }
   cycle_->EnableRecording(recorder_ != nullptr);
   can_heartbeat_ = &supervisor_.Register("can");

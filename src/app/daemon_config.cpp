@@ -57,7 +57,8 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
   c.perception_address = perception.String("address");
   in_addr parsed{};
   if (inet_pton(AF_INET, c.perception_address.c_str(), &parsed) != 1) {
-    throw ConfigError(perception.path() + ".address: expected an IPv4 address such as 0.0.0.0, got '" +
+    throw ConfigError(perception.path() +
+                      ".address: expected an IPv4 address such as 0.0.0.0, got '" +
                       c.perception_address + "'");
   }
   for (const std::int64_t port : perception.IntegerList("ports", 0, 65535))

@@ -15,8 +15,10 @@
 namespace ace::io {
 namespace {
 
+// Domains 20-99: apart from the controller CLI tests' (100-229), which may run at the same time
+// with the same topics.
 int TestDomain() {
-  return 100 + static_cast<int>(::getpid() % 100);
+  return 20 + static_cast<int>(::getpid() % 80);
 }
 
 template <class Writer>

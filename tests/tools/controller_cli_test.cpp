@@ -288,10 +288,10 @@ TEST(ControllerCli, ReplaysALogTheSameEveryTimeAndTheDiffSaysWhereNot) {
   EXPECT_EQ(rest.status, 0) << rest.out;
 }
 
-// The perception thread in sim mode, fed over real UDP: thirty frames' mask datagrams, sent as
-// the cameras would (a frame every 5 ms), come out as recorded /perception/ball_3d points, the
-// same frames and (within 1 cm: without the earlier frames' track, the candidates may be chosen
-// otherwise) the same positions as the offline replay of the whole log gives.
+// The perception thread in sim mode, fed over real UDP: thirty frames' mask datagrams come out
+// as recorded /perception/ball_3d points, the same frames and (within 1 cm: without the earlier
+// frames' track, the candidates may be chosen otherwise) the same positions as the offline
+// replay of the whole log gives; and the tracked ball goes out on DDS as they come.
 TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
   std::vector<std::string> data_args;
   std::string data;
@@ -333,15 +333,26 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
     });
   }
 
+  // Domains 100-149, apart from the other DDS tests' (20-99, 150-229), which may run at the
+  // same time with the same topics.
+  const std::string ball_domain = std::to_string(100 + ::getpid() % 50);
   std::vector<std::string> args = data_args;
-  args.insert(
-      args.end(),
-      {"--set", "daemon.perception.ports=[0]", "--set", "perception.pipeline.deadline=1.0", "--set",
-       "daemon.telemetry.enabled=false", "--record", recorded.string(), "--duration", "60"});
+  args.insert(args.end(),
+              {"--set", "daemon.perception.ports=[0]", "--set", "perception.pipeline.deadline=1.0",
+               "--set", "daemon.telemetry.domain=" + ball_domain, "--record", recorded.string(),
+               "--duration", "60"});
   Controller controller(args);
   ASSERT_TRUE(controller.WaitFor("port(s) ", 30)) << controller.err();
   const std::string err = controller.err();
   const int port = std::stoi(err.substr(err.find("port(s) ") + 8));
+  ToolResult echo;
+  std::thread echo_thread([&] {
+    echo =
+        RunTool("dds echo /perception/ball_state --count 1 --timeout 30 --domain " + ball_domain);
+  });
+  // Best effort has no history for late joiners: give the echo's reader time to be discovered,
+  // and send a frame every 50 ms rather than every 5 (the tracker goes by the exposure times).
+  std::this_thread::sleep_for(std::chrono::seconds(2));
   const int sender = socket(AF_INET, SOCK_DGRAM, 0);
   ASSERT_GE(sender, 0);
   sockaddr_in to{};
@@ -354,11 +365,15 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
           sendto(sender, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof(to)),
           static_cast<ssize_t>(d.size()));
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   close(sender);
+  echo_thread.join();
   controller.Signal(SIGTERM);
   ASSERT_EQ(controller.Wait(60), 0) << controller.err();
+  ASSERT_EQ(echo.status, 0) << echo.out << echo.err;
+  const nlohmann::json ball = nlohmann::json::parse(echo.out)["message"];
+  EXPECT_TRUE(expected.count(ball["trigger_index"].get<std::uint64_t>())) << echo.out;
 
   std::map<std::uint64_t, std::array<double, 3>> got;
   io::McapReader reader(recorded);

@@ -3,6 +3,7 @@
 #include <CanDiagnosticsPubSubTypes.h>
 #include <CommandPubSubTypes.h>
 #include <RobotStatePubSubTypes.h>
+#include <TrackedBallPubSubTypes.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -61,13 +62,17 @@ int RunDdsEcho(int domain, const std::string& topic, int count, double timeout_s
     return Echo<msgs::CanDiagnosticsPubSubType>(participant, topic, "ace::msgs::CanDiagnostics",
                                                 io::DdsQos::kTelemetry, count, timeout_s, out);
   }
+  if (topic == app::kPerceptionStateTopic) {
+    return Echo<msgs::TrackedBallPubSubType>(participant, topic, "ace::msgs::TrackedBall",
+                                             io::DdsQos::kTelemetry, count, timeout_s, out);
+  }
   if (topic == app::kCommandResultTopic) {
     return Echo<msgs::CommandResultPubSubType>(participant, topic, "ace::msgs::CommandResult",
                                                io::DdsQos::kCommand, count, timeout_s, out);
   }
   out << nlohmann::json{{"error", "unknown topic " + topic +
-                                      ": expected /robot/state, "
-                                      "/diagnostics/can or /command/result"}}
+                                      ": expected /robot/state, /diagnostics/can, "
+                                      "/perception/ball_state or /command/result"}}
              .dump()
       << '\n';
   return 2;

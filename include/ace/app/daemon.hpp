@@ -28,6 +28,7 @@
 #include "ace/app/perception_stage.hpp"
 #include "ace/app/supervisor.hpp"
 #include "ace/core/clock.hpp"
+#include "ace/core/mailbox.hpp"
 #include "ace/core/spsc_queue.hpp"
 #include "ace/perception/mask_receiver.hpp"
 
@@ -94,6 +95,7 @@ class Daemon {
   std::unique_ptr<perception::MaskReceiver> receiver_;
   std::unique_ptr<PerceptionStage> perception_;
   core::SpscQueue<PerceptionOutput> perception_samples_;  // to the recorder
+  core::Mailbox<PerceptionOutput> latest_ball_;           // to telemetry
   std::atomic<std::uint64_t> perception_dropped_{0};
   std::uint64_t frames_ = 0, points_ = 0;  // the perception thread's
   std::atomic<bool> stop_requested_{false};
