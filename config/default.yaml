@@ -232,6 +232,10 @@ daemon:                    # ace-controller (docs/operations.md)
   perception:              # the cameras' mask datagrams over UDP (live and sim; replay reads them from --log)
     address: 0.0.0.0       # the IPv4 address the receiver binds
     ports: []              # one UDP port per stream ([] = no perception thread; 0 = any free port, for tests)
+  estop:                   # the software emergency-stop input: a safety controller's run-permit frame (docs/operations.md)
+    bus: none              # the bus it arrives on (a key of daemon.can.buses), or none; sim mode simulates the controller
+    id: 16                 # its CAN identifier (0x010); data[0] = 1 permits motion, anything else is a stop
+    timeout: 0.05          # no permit for this long is a stop (a broken wire fails safe) [s]
   telemetry:               # Fast DDS: robot state and diagnostics out, commands in (docs/operations.md)
     enabled: true
     domain: 0              # the DDS domain id (ace-tool dds --domain must match)

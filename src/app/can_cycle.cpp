@@ -114,6 +114,23 @@ CanCycle::CanCycle(const AceConfig& config, core::Clock& clock)
     }
     joints_.push_back(joint);
   }
+  if (d.estop_bus >= 0) {
+    const int b = bus_index[static_cast<std::size_t>(d.estop_bus)];
+    if (b < 0) {
+      throw std::invalid_argument("ace-controller: daemon.estop.bus " +
+                                  d.buses[static_cast<std::size_t>(d.estop_bus)].name +
+                                  " has no drives, so it is not opened");
+    }
+    Bus& bus = buses_[static_cast<std::size_t>(b)];
+    estop_ = std::make_unique<io::EstopInput>(d.estop_id, std::llround(d.estop_timeout * 1e9));
+    bus.master->SetListener(estop_.get());
+    if (sim_) {
+      // A permit every fifth of the timeout: a lost frame or two is no stop.
+      safety_ = std::make_unique<sim::SimulatedSafetyController>(
+          bus.network->AddNode(), clock, d.estop_id, std::llround(d.estop_timeout * 0.2e9));
+    }
+    estop_permitted_.store(false, std::memory_order_release);  // until the first permit
+  }
   arm_pending_ = d.arm_on_start;
 }
 
@@ -155,6 +172,7 @@ void CanCycle::Run(const core::PeriodicTick& tick) {
   }
   last_wake_ns_ = tick.wake_ns;
 
+  if (estop_) estop_permitted_.store(estop_->Permitted(tick.wake_ns), std::memory_order_release);
   TakeCommand();
   ComputeSetpoints(tick);
   for (Bus& bus : buses_)
@@ -170,6 +188,7 @@ void CanCycle::Run(const core::PeriodicTick& tick) {
       for (auto& drive : bus.drives)
         drive->Poll();
     }
+    if (safety_) safety_->Poll();
   }
   UpdateMotion();
   Publish(tick);
@@ -210,11 +229,25 @@ void CanCycle::TakeCommand() {
   if (shutdown_flag_.load(std::memory_order_acquire) && !shutdown_requested_) {
     command = MotionCommand::kStop;
   }
+  const bool permitted = estop_permitted();
+  const Motion before = motion();
+  if (!permitted && (before == Motion::kArmed || before == Motion::kArming)) {
+    // The emergency-stop input: the controlled stop, then the drives disabled.
+    ++estop_stops_;
+    StartBraking();
+    motion_.store(Motion::kStopping, std::memory_order_release);
+  }
   // arm_on_start: once every bus is configured, never before (a bus failing its start-up must
-  // not leave another bus's drives enabled).
+  // not leave another bus's drives enabled); and only if the emergency-stop input permits then:
+  // releasing an emergency stop must never start the machine by itself (IEC 60204-1), so a
+  // stop pressed at that moment cancels it and a command is needed.
   if (command == MotionCommand::kNone && arm_pending_ && AllBusesRunning()) {
     arm_pending_ = false;
-    command = MotionCommand::kArm;
+    if (permitted) {
+      command = MotionCommand::kArm;
+    } else {
+      ++rejected_commands_;
+    }
   }
   const Motion m = motion();
   switch (command) {
@@ -224,7 +257,7 @@ void CanCycle::TakeCommand() {
       // Only from rest: every bus configured and running, no controlled stop still braking, no
       // drive still being disabled.
       if ((m != Motion::kDisarmed && m != Motion::kFault) || !AllBusesRunning() || braking_ ||
-          AnyDriveNotDisabled() || shutdown_requested_) {
+          AnyDriveNotDisabled() || shutdown_requested_ || !permitted) {
         ++rejected_commands_;
         return;
       }
@@ -418,6 +451,9 @@ void CanCycle::Publish(const core::PeriodicTick& tick) {
   d.recorder_drops = dropped_.load(std::memory_order_relaxed);
   d.rejected_setpoints = rejected_setpoints_;
   d.rejected_commands = rejected_commands_;
+  d.estop_configured = estop_ != nullptr;
+  d.estop_permitted = estop_permitted();
+  d.estop_stops = estop_stops_;
   d.arming_timeouts = arming_timeouts_;
   d.buses = static_cast<int>(buses_.size());
   for (std::size_t b = 0; b < buses_.size(); ++b) {

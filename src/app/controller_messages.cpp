@@ -38,6 +38,9 @@ msgs::CanDiagnostics ToMessage(const DiagnosticsSample& d, const std::vector<std
   m.rejected_setpoints(d.rejected_setpoints);
   m.rejected_commands(d.rejected_commands);
   m.arming_timeouts(d.arming_timeouts);
+  m.estop_configured(d.estop_configured);
+  m.estop_permitted(d.estop_permitted);
+  m.estop_stops(d.estop_stops);
   for (int b = 0; b < d.buses; ++b) {
     const BusSample& s = d.bus[static_cast<std::size_t>(b)];
     msgs::CanBusStatus bus;

@@ -46,17 +46,15 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
 
   const std::int64_t period = std::llround(config.daemon.cycle * 1e9);
   core::PeriodicTimer timer(clock, period, report.start_ns + period);
-  std::int64_t next_deadline = report.start_ns + period;
   const auto run_cycle = [&] {
-    const core::PeriodicTick tick = timer.WaitNext();
-    cycle.Run(tick);
+    cycle.Run(timer.WaitNext());
     if (recorder) recorder->Drain(cycle);
-    next_deadline = tick.deadline_ns + period;
   };
   // Every deadline up to `t`, then the clock to `t` (a cycle may have slept past it: sim mode's
-  // drives answer half a cycle after the deadline).
+  // drives answer half a cycle after the deadline; a deadline a cycle slept past is skipped and
+  // counted, as on the machine's clock).
   const auto run_until = [&](std::int64_t t) {
-    while (next_deadline <= t)
+    while (timer.NextDeadlineNs() <= t)
       run_cycle();
     if (clock.NowNs() < t) clock.AdvanceTo(t);
   };

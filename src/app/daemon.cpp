@@ -173,6 +173,7 @@ void Daemon::PerceptionThread() {
   // Waits at most a millisecond for datagrams, so that a frame missing a camera is finished at
   // its deadline (1 ms by default) even when nothing else arrives.
   constexpr int kWaitMs = 1;
+  constexpr int kFinalPasses = 16;  // of up to max_batches x batch datagrams per socket each
   for (;;) {
     const bool last = can_done_.load(std::memory_order_acquire);
     receiver_->Wait(kWaitMs);
@@ -180,9 +181,10 @@ void Daemon::PerceptionThread() {
     perception_heartbeat_->Beat(now);
     perception_->Receive(*receiver_, now);
     if (last) {
-      // Stopping loses nothing that arrived: what the sockets hold, then the frames still
-      // waiting for a camera, finished as at their deadline.
-      while (receiver_->Wait(0))
+      // Stopping loses nothing that arrived: what the sockets hold (a bounded number of passes:
+      // cameras that go on sending must not keep the process from ending), then the frames
+      // still waiting for a camera, finished as at their deadline.
+      for (int pass = 0; pass < kFinalPasses && receiver_->Wait(0); ++pass)
         perception_->Receive(*receiver_, clock_->NowNs());
       perception_->Flush(clock_->NowNs());
       break;
@@ -196,33 +198,29 @@ void Daemon::RecorderThread() {
   bool failed = false;
   for (;;) {
     recorder_heartbeat_->Beat(clock_->NowNs());
-    const bool last = can_done_.load(std::memory_order_acquire);
+    // The last drain comes once the CAN thread and the perception thread have both ended (the
+    // perception's last frames come after the CAN thread's end).
+    const bool last = can_done_.load(std::memory_order_acquire) &&
+                      (!perception_ || perception_done_.load(std::memory_order_acquire));
+    PerceptionOutput o;
     if (!failed) {
       try {
         recorder_->Drain(*cycle_);
-        PerceptionOutput o;
         while (perception_samples_.TryPop(o))
           recorder_->Record(o);
       } catch (const std::exception& e) {
         // A full disk must not take the robot down with it: say so once, then keep the queues
-        // drained (the CAN thread counts what they refuse) and go on without a log.
+        // drained (the threads count what they refuse) and go on without a log.
         std::fprintf(stderr, "ace-controller: recording stopped: %s\n", e.what());
         failed = true;
       }
     }
     if (failed) {
       cycle_->DiscardRecorded();
-      PerceptionOutput o;
       while (perception_samples_.TryPop(o)) {
       }
     }
-    // The perception's last frames come after the CAN thread's end: wait for its thread too.
-    if (last && (!perception_ || perception_done_.load(std::memory_order_acquire))) {
-      PerceptionOutput o;
-      while (!failed && perception_samples_.TryPop(o))
-        recorder_->Record(o);
-      break;
-    }
+    if (last) break;
     clock_->SleepUntil(clock_->NowNs() + period);
   }
   try {

@@ -2,7 +2,10 @@
 
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <cmath>
+
+#include "ace/io/canopen.hpp"
 
 namespace ace::app {
 namespace {
@@ -162,6 +165,52 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
   }
   drives.ExpectNoOtherKeys();
   can.ExpectNoOtherKeys();
+
+  const ConfigNode estop = section.Child("estop");
+  const std::string estop_bus = estop.String("bus");
+  if (estop_bus != "none") {
+    std::string bus_names;
+    for (std::size_t b = 0; b < c.buses.size(); ++b) {
+      if (c.buses[b].name == estop_bus) c.estop_bus = static_cast<int>(b);
+      bus_names += ", " + c.buses[b].name;
+    }
+    if (c.estop_bus < 0) {
+      throw ConfigError(estop.path() + ".bus: expected none" + bus_names + "; got " + estop_bus);
+    }
+  }
+  c.estop_id = static_cast<std::uint32_t>(estop.Integer("id", 1, 0x7FF));
+  c.estop_timeout = estop.Number("timeout", NumberRange::Closed(0.002, 1.0), "s");
+  if (c.estop_bus >= 0) {
+    if (c.estop_timeout < 5 * c.cycle) {
+      throw ConfigError(estop.path() + ".timeout: expected at least 5 CAN cycles (" +
+                        std::to_string(5 * c.cycle) + " s): a permit late by a cycle is no stop");
+    }
+    const bool has_drives =
+        std::any_of(c.drives.begin(), c.drives.end(),
+                    [&](const DriveConfig& d) { return static_cast<int>(d.bus) == c.estop_bus; });
+    if (!has_drives) {
+      throw ConfigError(estop.path() + ".bus: " + estop_bus +
+                        " has no drives, so it is not opened; expected a bus with drives");
+    }
+    // Not an identifier the bus's CANopen traffic uses (NMT, SYNC, EMCY, PDOs, SDOs, heartbeats
+    // of the drives and the master).
+    std::vector<int> nodes{c.master_node};
+    for (const DriveConfig& d : c.drives) {
+      if (static_cast<int>(d.bus) == c.estop_bus) nodes.push_back(d.node);
+    }
+    const std::uint32_t function = c.estop_id & 0x780;
+    const int node = static_cast<int>(c.estop_id & 0x7F);
+    const bool canopen_function = function == 0x080 || function == 0x180 || function == 0x200 ||
+                                  function == 0x280 || function == 0x300 || function == 0x580 ||
+                                  function == 0x600 || function == 0x700;
+    if (c.estop_id == io::canopen::kSyncId ||
+        (canopen_function && std::find(nodes.begin(), nodes.end(), node) != nodes.end())) {
+      throw ConfigError(estop.path() + ".id: " + std::to_string(c.estop_id) +
+                        " is used by the CANopen traffic of bus " + estop_bus + " (node " +
+                        std::to_string(node) + ")");
+    }
+  }
+  estop.ExpectNoOtherKeys();
   section.ExpectNoOtherKeys();
 
   // The bus-load check at start-up, here already, so that `config check` finds it too.

@@ -9,17 +9,18 @@ PeriodicTimer::PeriodicTimer(Clock& clock, std::int64_t period_ns, std::int64_t 
   if (period_ns <= 0) throw std::invalid_argument("PeriodicTimer: period must be positive");
 }
 
-PeriodicTick PeriodicTimer::WaitNext() {
+std::int64_t PeriodicTimer::NextDeadlineNs() const {
   const std::int64_t now = clock_->NowNs();
-  std::int64_t cycle = next_cycle_;
-  std::int64_t deadline = start_ns_ + cycle * period_ns_;
-  std::int64_t missed = 0;
-  if (deadline < now) {
-    // The first deadline at or after now: ceil((now - deadline) / period) cycles on.
-    missed = (now - deadline + period_ns_ - 1) / period_ns_;
-    cycle += missed;
-    deadline += missed * period_ns_;
-  }
+  const std::int64_t deadline = start_ns_ + next_cycle_ * period_ns_;
+  if (deadline >= now) return deadline;
+  // The first deadline at or after now: ceil((now - deadline) / period) cycles on.
+  return deadline + (now - deadline + period_ns_ - 1) / period_ns_ * period_ns_;
+}
+
+PeriodicTick PeriodicTimer::WaitNext() {
+  const std::int64_t deadline = NextDeadlineNs();
+  const std::int64_t missed = (deadline - (start_ns_ + next_cycle_ * period_ns_)) / period_ns_;
+  const std::int64_t cycle = next_cycle_ + missed;
   clock_->SleepUntil(deadline);
   PeriodicTick tick;
   tick.cycle = cycle;

@@ -187,8 +187,8 @@ void Cia402Master::BuildScript(Drive& drive) const {
   using namespace cia402;
   add(canopen::kHeartbeatProducerTime, 0, options_.heartbeat_ms, 2);
   if (options_.master_node != 0) {
-    const auto consumer_ms =
-        static_cast<std::uint32_t>(std::min<std::int64_t>(options_.heartbeat_timeout_ns / 1'000'000, 0xFFFF));
+    const auto consumer_ms = static_cast<std::uint32_t>(
+        std::min<std::int64_t>(options_.heartbeat_timeout_ns / 1'000'000, 0xFFFF));
     add(canopen::kHeartbeatConsumerTime, 1,
         (static_cast<std::uint32_t>(options_.master_node) << 16) | consumer_ms, 4);
     add(kAbortConnectionOption, 0, static_cast<std::uint16_t>(kAbortConnectionQuickStop), 2);
@@ -276,14 +276,7 @@ void Cia402Master::Cycle(std::span<const DriveSetpoint> setpoints) {
     Send(canopen::NmtFrame(canopen::NmtCommand::kResetCommunication, 0));
     return;
   }
-  // The master's heartbeat, once the drives' reset is out, while the bus carries frames.
-  if (options_.master_node != 0 && now >= next_master_heartbeat_ns_ &&
-      bus_->state() != CanBusState::kBusOff) {
-    const bool sent =
-        Send(canopen::HeartbeatFrame(options_.master_node, canopen::NmtState::kOperational));
-    next_master_heartbeat_ns_ = now + std::int64_t{options_.master_heartbeat_ms} * 1'000'000;
-    if (!sent) return;
-  }
+
   for (Drive& d : drives_)
     d.position_this_cycle = false;
   Receive();
@@ -317,6 +310,13 @@ void Cia402Master::Cycle(std::span<const DriveSetpoint> setpoints) {
       if (was_running_ && bus_->state() != CanBusState::kBusOff) SendCycle({});
       break;
   }
+  // The master's heartbeat, after the cycle's SYNC and RPDOs (which it must not delay), while
+  // the bus carries frames.
+  if (options_.master_node != 0 && now >= next_master_heartbeat_ns_ &&
+      bus_->state() != CanBusState::kBusOff) {
+    Send(canopen::HeartbeatFrame(options_.master_node, canopen::NmtState::kOperational));
+    next_master_heartbeat_ns_ = now + std::int64_t{options_.master_heartbeat_ms} * 1'000'000;
+  }
 }
 
 void Cia402Master::Receive() {
@@ -333,6 +333,10 @@ void Cia402Master::Receive() {
 }
 
 void Cia402Master::Handle(const CanFrame& frame) {
+  if (listener_ != nullptr && listener_->Wants(frame)) {
+    listener_->OnFrame(frame);
+    return;
+  }
   if (frame.extended) {
     ++counters_.unexpected_frames;
     return;

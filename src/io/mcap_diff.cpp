@@ -64,27 +64,22 @@ McapDifference DiffMcap(const std::filesystem::path& a_path, const std::filesyst
     if (!meta_a.count(name)) diff.notes.push_back("metadata '" + name + "' only in B");
   }
 
-  // Channels, by topic.
-  std::map<std::string, std::string> channels_a, channels_b;
+  // Channels: every (topic, schema, encoding) of one log must be in the other (a topic may have
+  // several channels).
+  std::set<std::string> channels_a, channels_b;
   for (const auto& [id, c] : a.channels())
-    if (!ignore_topics.count(c.topic)) channels_a[c.topic] = ChannelText(a, c);
+    if (!ignore_topics.count(c.topic)) channels_a.insert(ChannelText(a, c));
   for (const auto& [id, c] : b.channels())
-    if (!ignore_topics.count(c.topic)) channels_b[c.topic] = ChannelText(b, c);
-  for (const auto& [topic, text] : channels_a) {
-    const auto other = channels_b.find(topic);
-    if (other == channels_b.end()) {
+    if (!ignore_topics.count(c.topic)) channels_b.insert(ChannelText(b, c));
+  for (const std::string& text : channels_a) {
+    if (!channels_b.count(text)) {
       diff.identical = false;
       diff.what = "channel " + text + " only in A";
       return diff;
     }
-    if (other->second != text) {
-      diff.identical = false;
-      diff.what = "channel " + topic + ": A has " + text + ", B has " + other->second;
-      return diff;
-    }
   }
-  for (const auto& [topic, text] : channels_b) {
-    if (!channels_a.count(topic)) {
+  for (const std::string& text : channels_b) {
+    if (!channels_a.count(text)) {
       diff.identical = false;
       diff.what = "channel " + text + " only in B";
       return diff;

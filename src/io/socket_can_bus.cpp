@@ -178,23 +178,24 @@ CanStatus SocketCanBus::Read(CanFrame& out) {
     }
     std::int64_t kernel_ns = 0;
     std::int64_t hardware_ns = 0;
-    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+    // Ancillary data cut short (no room for a stamp or the drop count) is not read at all: the
+    // frame is kept, stamped at read time below, and the read counted.
+    const bool truncated = (msg.msg_flags & MSG_CTRUNC) != 0;
+    for (cmsghdr* c = truncated ? nullptr : CMSG_FIRSTHDR(&msg); c != nullptr;
+         c = CMSG_NXTHDR(&msg, c)) {
       if (c->cmsg_level != SOL_SOCKET) continue;
-      if (c->cmsg_type == SO_TIMESTAMPING) {
+      if (c->cmsg_type == SO_TIMESTAMPING && c->cmsg_len >= CMSG_LEN(sizeof(scm_timestamping))) {
         scm_timestamping stamps{};
         std::memcpy(&stamps, CMSG_DATA(c), sizeof(stamps));
         kernel_ns = ToNs(stamps.ts[0]);
         hardware_ns = ToNs(stamps.ts[2]);
-      } else if (c->cmsg_type == SO_RXQ_OVFL) {
+      } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
         std::uint32_t drops = 0;
         std::memcpy(&drops, CMSG_DATA(c), sizeof(drops));
         counters_.rx_overflows += drops - kernel_drops_;  // the kernel's count is cumulative
         kernel_drops_ = drops;
       }
     }
-    // Ancillary data cut short (no room for a stamp or the drop count): the frame is good, its
-    // stamp falls back to the read time below; counted, since a stamp was lost.
-    if ((msg.msg_flags & MSG_CTRUNC) != 0) ++counters_.rx_errors;
     if (n != static_cast<ssize_t>(CAN_MTU) && n != static_cast<ssize_t>(CANFD_MTU)) {
       ++counters_.rx_errors;
       continue;
@@ -215,6 +216,7 @@ CanStatus SocketCanBus::Read(CanFrame& out) {
       continue;
     }
     std::memcpy(out.data.data(), k.data, k.len);
+    if (truncated) ++counters_.rx_errors;
     // The kernel stamps in CLOCK_REALTIME; the process clock is CLOCK_MONOTONIC. The offset
     // is taken now, so an NTP step moves only frames stamped before it and read after it.
     const std::int64_t monotonic_now = ClockNs(CLOCK_MONOTONIC);

@@ -238,6 +238,54 @@ TEST(CanCycle, BusOffIsAFaultThatArmingCannotClear) {
   EXPECT_EQ(sim.diagnostics.rejected_commands, 1u);
 }
 
+// The emergency-stop input on can0, its safety controller simulated: a stop frame brakes the
+// armed robot under control and disables the drives; arming is refused while it says stop and
+// obeyed once it permits again; its silence (a broken wire) is a stop too.
+TEST(CanCycle, TheEmergencyStopInputStopsUnderControlAndBlocksArming) {
+  Sim sim({"daemon.estop.bus=can0"});
+  sim::SimulatedSafetyController* safety = sim.cycle.simulated_safety();
+  ASSERT_NE(safety, nullptr);
+  EXPECT_FALSE(sim.cycle.estop_permitted());  // until its first permit
+  Arm(sim);
+  EXPECT_TRUE(sim.cycle.estop_permitted());
+
+  safety->PressStop(true);
+  ASSERT_TRUE(sim.RunUntil([&] { return sim.cycle.motion() == Motion::kStopping; }, 5));
+  ASSERT_TRUE(sim.RunUntil([&] { return sim.cycle.motion() == Motion::kDisarmed; }, 3000));
+  for (int j = 0; j < 8; ++j)
+    EXPECT_EQ(sim.samples.back().drive_state[static_cast<std::size_t>(j)], 1) << "joint " << j;
+  sim.cycle.Command(MotionCommand::kArm);
+  sim.Run(50);
+  EXPECT_EQ(sim.cycle.motion(), Motion::kDisarmed) << "armed while the stop is pressed";
+
+  safety->PressStop(false);
+  sim.Run(5);
+  Arm(sim);
+  safety->SetSilent(true);
+  // No permit for the 50 ms timeout: a stop, as for the button.
+  ASSERT_TRUE(sim.RunUntil([&] { return sim.cycle.motion() == Motion::kStopping; }, 60));
+  ASSERT_TRUE(sim.RunUntil([&] { return sim.cycle.motion() == Motion::kDisarmed; }, 3000));
+  sim.Run(200);
+  EXPECT_TRUE(sim.diagnostics.estop_configured);
+  EXPECT_FALSE(sim.diagnostics.estop_permitted);
+  EXPECT_EQ(sim.diagnostics.estop_stops, 2u);
+}
+
+// Releasing an emergency stop never starts the robot by itself: arm_on_start with the stop
+// pressed when the buses come up is dropped, and stays dropped after the release.
+TEST(CanCycle, ArmOnStartIsDroppedWhileTheEmergencyStopIsPressed) {
+  Sim sim({"daemon.estop.bus=can0", "daemon.arm_on_start=true"});
+  sim.cycle.simulated_safety()->PressStop(true);
+  sim.Run(1500);  // the buses configured long since
+  ASSERT_EQ(sim.cycle.master(0).phase(), io::Cia402Phase::kRunning);
+  EXPECT_EQ(sim.cycle.motion(), Motion::kDisarmed);
+  sim.cycle.simulated_safety()->PressStop(false);
+  sim.Run(500);
+  EXPECT_TRUE(sim.cycle.estop_permitted());
+  EXPECT_EQ(sim.cycle.motion(), Motion::kDisarmed);
+  Arm(sim);  // a command does
+}
+
 TEST(CanCycle, ArmingIsRefusedUntilEveryBusIsConfigured) {
   Sim sim;
   sim.cycle.Command(MotionCommand::kArm);

@@ -70,6 +70,10 @@ TEST(DaemonConfig, MistakesNameTheKey) {
               AllOf(HasSubstr("daemon.can.master_heartbeat_ms"), HasSubstr("heartbeat_timeout")));
   EXPECT_THAT(ErrorOf({"daemon.perception.address=localhost"}),
               AllOf(HasSubstr("daemon.perception.address"), HasSubstr("IPv4")));
+  EXPECT_THAT(ErrorOf({"daemon.estop.bus=can7"}),
+              AllOf(HasSubstr("daemon.estop.bus"), HasSubstr("can0")));
+  EXPECT_THAT(ErrorOf({"daemon.estop.bus=can0", "daemon.estop.id=385"}),  // 0x181: a TPDO
+              AllOf(HasSubstr("daemon.estop.id"), HasSubstr("CANopen"), HasSubstr("node 1")));
   EXPECT_THAT(ErrorOf({"daemon.threads.can.priority=120"}),
               AllOf(HasSubstr("daemon.threads.can.priority"), HasSubstr("[0, 99]")));
   EXPECT_THAT(ErrorOf({"daemon.threads.can.cpus=[-1]"}), HasSubstr("daemon.threads.can.cpus"));

@@ -58,7 +58,9 @@ TEST(PeriodicTimer, AnOverrunSkipsThePassedDeadlinesAndCountsThem) {
   SimulatedClock clock;
   PeriodicTimer timer(clock, kPeriod, 0);
   EXPECT_EQ(timer.WaitNext().cycle, 0);
-  clock.Advance(3 * kPeriod + kPeriod / 2);  // deadlines 1, 2 and 3 pass during the work
+  EXPECT_EQ(timer.NextDeadlineNs(), kPeriod);
+  clock.Advance(3 * kPeriod + kPeriod / 2);        // deadlines 1, 2 and 3 pass during the work
+  EXPECT_EQ(timer.NextDeadlineNs(), 4 * kPeriod);  // what WaitNext will wait for
   const PeriodicTick late = timer.WaitNext();
   EXPECT_EQ(late.missed, 3);
   EXPECT_EQ(late.cycle, 4);

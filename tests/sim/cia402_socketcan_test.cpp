@@ -338,7 +338,7 @@ TEST(Cia402OverSocketCan, CandumpRecordsEverySyncAndItsAnswers) {
       [&](int k) {
         const std::uint64_t sent = rig.master_bus().counters().tx_frames - sent_before;
         if (phase_before != io::Cia402Phase::kRunning || sent == 0) return;
-        // SYNC and one RPDO per drive, and in some cycles the master's heartbeat before them.
+        // SYNC and one RPDO per drive, and in some cycles the master's heartbeat after them.
         const std::uint64_t cyclic = 1u + static_cast<std::uint64_t>(rig.drives());
         ASSERT_TRUE(sent == cyclic || sent == cyclic + 1) << sent << " frames in cycle " << k;
         SyncCycle c;

@@ -194,6 +194,9 @@ nlohmann::json ToJson(const msgs::CanDiagnostics& m) {
           {"rejected_setpoints", m.rejected_setpoints()},
           {"rejected_commands", m.rejected_commands()},
           {"arming_timeouts", m.arming_timeouts()},
+          {"estop_configured", m.estop_configured()},
+          {"estop_permitted", m.estop_permitted()},
+          {"estop_stops", m.estop_stops()},
           {"buses", buses}};
 }
 

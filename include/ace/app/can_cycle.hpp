@@ -21,8 +21,10 @@
 #include "ace/core/spsc_queue.hpp"
 #include "ace/io/can_bus.hpp"
 #include "ace/io/cia402_master.hpp"
+#include "ace/io/estop_input.hpp"
 #include "ace/io/in_process_can_bus.hpp"
 #include "ace/sim/cia402_drive.hpp"
+#include "ace/sim/safety_controller.hpp"
 
 namespace ace::app {
 
@@ -81,6 +83,9 @@ struct DiagnosticsSample {
   std::uint64_t rejected_setpoints = 0;  // segment samples refused (not finite, beyond a limit)
   std::uint64_t rejected_commands = 0;   // commands not allowed in the state they came in
   std::uint64_t arming_timeouts = 0;     // arming attempts that did not enable every drive in time
+  bool estop_configured = false;         // daemon.estop.bus is set
+  bool estop_permitted = true;           // the emergency-stop input permits motion now
+  std::uint64_t estop_stops = 0;         // controlled stops the emergency-stop input caused
   // The window's histograms, 1 us bins from 0, up to the last non-empty bin.
   int wake_bins = 0;
   std::array<std::uint32_t, kHistogramBins> wake_histogram{};
@@ -139,6 +144,10 @@ class CanCycle {
   sim::SimulatedCia402Drive* simulated_drive(std::size_t j);
   io::InProcessCanNetwork* sim_network(std::size_t bus);
   std::size_t bus_of_joint(std::size_t j) const { return joints_[j].bus; }
+  // Sim mode with daemon.estop.bus set: the simulated safety controller (else nullptr).
+  sim::SimulatedSafetyController* simulated_safety() { return safety_.get(); }
+  // Whether the emergency-stop input permitted motion at the last cycle (true without one).
+  bool estop_permitted() const { return estop_permitted_.load(std::memory_order_acquire); }
 
  private:
   struct Bus {
@@ -189,6 +198,10 @@ class CanCycle {
   // Per bus: fault kind (bits 0-7), drive + 1 (bits 8-15), code (bits 32-63).
   std::array<std::atomic<std::uint64_t>, kMaxBuses> bus_fault_{};
   std::atomic<Motion> motion_{Motion::kDisarmed};
+  std::unique_ptr<io::EstopInput> estop_;
+  std::unique_ptr<sim::SimulatedSafetyController> safety_;  // sim mode
+  std::atomic<bool> estop_permitted_{true};
+  std::uint64_t estop_stops_ = 0;
   std::atomic<bool> shutdown_done_{false};
   core::SpscQueue<RobotSample> robot_samples_;
   core::SpscQueue<DiagnosticsSample> diagnostics_;

@@ -65,6 +65,11 @@ struct DaemonConfig {
   int master_node = 127;            // the master's heartbeat, consumed by the drives (0: none)
   int master_heartbeat_ms = 50;
   int max_missed_feedback = 10;
+  // The software emergency-stop input (io/estop_input.hpp): a safety controller's run-permit
+  // frame on bus estop_bus (-1: none).
+  int estop_bus = -1;
+  std::uint32_t estop_id = 0x010;
+  double estop_timeout = 0.05;  // [s]
   std::vector<CanBusConfig> buses;
   std::vector<DriveConfig> drives;  // in the robot's joint order
 };

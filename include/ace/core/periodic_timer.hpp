@@ -29,6 +29,8 @@ class PeriodicTimer {
   // passed while the previous cycle ran are skipped, counted in the tick and in missed_total().
   // Never allocates or throws.
   PeriodicTick WaitNext();
+  // The deadline WaitNext() would wait for if called now (the next one not yet passed).
+  std::int64_t NextDeadlineNs() const;
 
   std::int64_t period_ns() const { return period_ns_; }
   std::int64_t missed_total() const { return missed_total_; }

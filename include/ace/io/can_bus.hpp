@@ -32,14 +32,24 @@ const char* ToString(CanBusState state);
 struct CanBusCounters {
   std::uint64_t tx_frames = 0;
   std::uint64_t rx_frames = 0;
-  std::uint64_t tx_queue_full = 0;   // writes refused with kQueueFull
-  std::uint64_t tx_errors = 0;       // writes refused for another reason
+  std::uint64_t tx_queue_full = 0;  // writes refused with kQueueFull
+  std::uint64_t tx_errors = 0;      // writes refused for another reason
   std::uint64_t rx_errors = 0;  // failed reads, malformed frames, cut ancillary data (MSG_CTRUNC)
-  std::uint64_t rx_overflows = 0;    // frames the receive queue dropped (kernel: SO_RXQ_OVFL)
-  std::uint64_t error_frames = 0;    // error reports from the controller
+  std::uint64_t rx_overflows = 0;          // frames the receive queue dropped (kernel: SO_RXQ_OVFL)
+  std::uint64_t error_frames = 0;          // error reports from the controller
   std::uint64_t controller_overflows = 0;  // of them, its RX or TX buffer overflowed
-  std::uint64_t bus_off_events = 0;  // transitions into bus-off
-  std::uint64_t restarts = 0;        // recoveries from bus-off
+  std::uint64_t bus_off_events = 0;        // transitions into bus-off
+  std::uint64_t restarts = 0;              // recoveries from bus-off
+};
+
+// Another user of a bus's frames, behind the bus's CiA 402 master (which reads every frame): the
+// master hands it the frames it wants instead of counting them as unexpected. Called on the CAN
+// thread; must not block or allocate.
+class CanFrameListener {
+ public:
+  virtual ~CanFrameListener() = default;
+  virtual bool Wants(const CanFrame& frame) const = 0;
+  virtual void OnFrame(const CanFrame& frame) = 0;
 };
 
 class CanBus {

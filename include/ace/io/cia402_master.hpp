@@ -115,6 +115,9 @@ class Cia402Master {
   // load; throws std::invalid_argument naming the bus and the problem. Allocates everything.
   Cia402Master(CanBus& bus, core::Clock& clock, Cia402MasterOptions options);
 
+  // Frames `listener` wants go to it (the emergency-stop input), not to the drives' handling.
+  void SetListener(CanFrameListener* listener) { listener_ = listener; }
+
   // One cycle; setpoints has one entry per drive (a shorter span holds the rest in place).
   void Cycle(std::span<const DriveSetpoint> setpoints);
 
@@ -164,6 +167,7 @@ class Cia402Master {
 
   CanBus* bus_;
   core::Clock* clock_;
+  CanFrameListener* listener_ = nullptr;
   Cia402MasterOptions options_;
   std::vector<Drive> drives_;
   Cia402Phase phase_ = Cia402Phase::kBooting;
