@@ -129,7 +129,6 @@ CanCycle::CanCycle(const AceConfig& config, core::Clock& clock)
       safety_ = std::make_unique<sim::SimulatedSafetyController>(
           bus.network->AddNode(), clock, d.estop_id, std::llround(d.estop_timeout * 0.2e9));
     }
-    estop_permitted_.store(false, std::memory_order_release);  // until the first permit
   }
   arm_pending_ = d.arm_on_start;
 }
@@ -157,6 +156,13 @@ sim::SimulatedCia402Drive* CanCycle::simulated_drive(std::size_t j) {
   return buses_[joint.bus].drives[joint.index].get();
 }
 
+std::vector<std::string> CanCycle::bus_names() const {
+  std::vector<std::string> names;
+  for (const Bus& bus : buses_)
+    names.push_back(bus.master->options().bus_name);
+  return names;
+}
+
 io::InProcessCanNetwork* CanCycle::sim_network(std::size_t bus) {
   return buses_[bus].network.get();
 }
@@ -172,7 +178,6 @@ void CanCycle::Run(const core::PeriodicTick& tick) {
   }
   last_wake_ns_ = tick.wake_ns;
 
-  if (estop_) estop_permitted_.store(estop_->Permitted(tick.wake_ns), std::memory_order_release);
   TakeCommand();
   ComputeSetpoints(tick);
   for (Bus& bus : buses_)

@@ -29,11 +29,8 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
   CanCycle cycle(config, clock);
   std::unique_ptr<ControllerRecorder> recorder;
   if (record) {
-    std::vector<std::string> names;
-    for (const CanBusConfig& b : config.daemon.buses)
-      names.push_back(b.name);
-    recorder =
-        std::make_unique<ControllerRecorder>(*record, config.log, config.resolved_yaml, names);
+    recorder = std::make_unique<ControllerRecorder>(*record, config.log, config.resolved_yaml,
+                                                    cycle.bus_names());
   }
   cycle.EnableRecording(recorder != nullptr);
 

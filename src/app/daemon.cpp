@@ -27,19 +27,12 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       supervisor_(Ns(config.daemon.stale_after)),
       perception_samples_(config.daemon.recorder_queue) {
   if (options_.record) {
-    std::vector<std::string> names;
-    for (const CanBusConfig& b : config_.daemon.buses)
-      names.push_back(b.name);
     recorder_ = std::make_unique<ControllerRecorder>(*options_.record, config_.log,
-                                                     config_.resolved_yaml, names);
+                                                     config_.resolved_yaml, cycle_->bus_names());
   }
   if (config_.daemon.telemetry) {
-    std::vector<std::string> names;
-    for (std::size_t b = 0; b < cycle_->buses(); ++b) {
-      names.push_back(cycle_->master(b).options().bus_name);
-    }
-    telemetry_ =
-        std::make_unique<ControllerTelemetry>(config_.daemon.telemetry_domain, *cycle_, names);
+    telemetry_ = std::make_unique<ControllerTelemetry>(config_.daemon.telemetry_domain, *cycle_,
+                                                       cycle_->bus_names());
   }
   if (!config_.daemon.perception_ports.empty()) {
     perception::MaskReceiverSettings receiving;

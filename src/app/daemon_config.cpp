@@ -5,8 +5,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "ace/io/canopen.hpp"
-
 namespace ace::app {
 namespace {
 
@@ -192,22 +190,11 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
       throw ConfigError(estop.path() + ".bus: " + estop_bus +
                         " has no drives, so it is not opened; expected a bus with drives");
     }
-    // Not an identifier the bus's CANopen traffic uses (NMT, SYNC, EMCY, PDOs, SDOs, heartbeats
-    // of the drives and the master).
-    std::vector<int> nodes{c.master_node};
-    for (const DriveConfig& d : c.drives) {
-      if (static_cast<int>(d.bus) == c.estop_bus) nodes.push_back(d.node);
-    }
-    const std::uint32_t function = c.estop_id & 0x780;
-    const int node = static_cast<int>(c.estop_id & 0x7F);
-    const bool canopen_function = function == 0x080 || function == 0x180 || function == 0x200 ||
-                                  function == 0x280 || function == 0x300 || function == 0x580 ||
-                                  function == 0x600 || function == 0x700;
-    if (c.estop_id == io::canopen::kSyncId ||
-        (canopen_function && std::find(nodes.begin(), nodes.end(), node) != nodes.end())) {
+    if (io::Cia402UsesIdentifier(MasterOptions(c, static_cast<std::size_t>(c.estop_bus)),
+                                 c.estop_id)) {
       throw ConfigError(estop.path() + ".id: " + std::to_string(c.estop_id) +
                         " is used by the CANopen traffic of bus " + estop_bus + " (node " +
-                        std::to_string(node) + ")");
+                        std::to_string(c.estop_id & 0x7F) + ")");
     }
   }
   estop.ExpectNoOtherKeys();

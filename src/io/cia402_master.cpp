@@ -69,6 +69,22 @@ std::string Cia402LoadProblem(const Cia402MasterOptions& options) {
          " % is allowed: spread the drives over more buses, use CAN FD or a longer cycle";
 }
 
+bool Cia402UsesIdentifier(const Cia402MasterOptions& options, std::uint32_t id) {
+  if (id == canopen::kNmtId || id == canopen::kSyncId) return true;
+  const std::uint32_t node = id & 0x7F;
+  const bool ours = (options.master_node != 0 && node == options.master_node) ||
+                    std::any_of(options.drives.begin(), options.drives.end(),
+                                [&](const Cia402DriveConfig& d) { return d.node == node; });
+  if (!ours) return false;
+  const std::uint32_t function = id - node;
+  for (const std::uint32_t base :
+       {canopen::kEmcyBase, canopen::kTpdoBase[0], canopen::kTpdoBase[1], canopen::kRpdoBase[0],
+        canopen::kRpdoBase[1], canopen::kSdoTxBase, canopen::kSdoRxBase, canopen::kHeartbeatBase}) {
+    if (function == base) return true;
+  }
+  return false;
+}
+
 const char* ToString(Cia402Phase phase) {
   switch (phase) {
     case Cia402Phase::kBooting:
@@ -276,7 +292,6 @@ void Cia402Master::Cycle(std::span<const DriveSetpoint> setpoints) {
     Send(canopen::NmtFrame(canopen::NmtCommand::kResetCommunication, 0));
     return;
   }
-
   for (Drive& d : drives_)
     d.position_this_cycle = false;
   Receive();

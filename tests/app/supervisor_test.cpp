@@ -1,9 +1,9 @@
 // The supervisor's heartbeats and the sd_notify messages systemd would get, received on a real
 // unix datagram socket named by NOTIFY_SOCKET, as systemd's own is.
 #include "ace/app/supervisor.hpp"
+#include "unix_socket.hpp"
 
 #include <sys/socket.h>
-#include <sys/un.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -32,14 +32,8 @@ TEST(Supervisor, NotificationsReachTheSocketNamedByNotifySocket) {
   const std::string path =
       (std::filesystem::temp_directory_path() / ("ace_notify_" + std::to_string(::getpid())))
           .string();
-  std::filesystem::remove(path);
-  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  ASSERT_GE(fd, 0);
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  ASSERT_LT(path.size(), sizeof(address.sun_path));
-  path.copy(address.sun_path, path.size());
-  ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
+  const int fd = test::BindUnixDatagramSocket(path);
+  ASSERT_GE(fd, 0) << path;
 
   unsetenv("NOTIFY_SOCKET");
   EXPECT_FALSE(NotifyServiceManager("READY=1"));  // no service manager: nothing sent

@@ -32,6 +32,13 @@ SocketCanOptions Options(bool fd = false, std::vector<CanFilter> filters = {}) {
   return options;
 }
 
+// Classic frames on another of the VM's interfaces.
+SocketCanOptions On(const std::string& interface) {
+  SocketCanOptions options = Options();
+  options.interface = interface;
+  return options;
+}
+
 CanFrame Frame(std::uint32_t id, std::uint8_t len) {
   CanFrame f;
   f.id = id;
@@ -164,10 +171,8 @@ TEST(SocketCanBus, AReceiverThatFallsBehindCountsTheKernelsDrops) {
 // transmit queue is full. The write that finds it full must say so at once, not wait.
 TEST(SocketCanBus, AFullTransmitQueueIsRefusedAtOnceAndCounted) {
   ACE_REQUIRE_CAN_INTERFACE(test::SlowVcanName());
-  SocketCanOptions options;
-  options.interface = test::SlowVcanName();
-  SocketCanBus tx(options);
-  SocketCanBus rx(options);
+  SocketCanBus tx(On(test::SlowVcanName()));
+  SocketCanBus rx(On(test::SlowVcanName()));
   constexpr int kWrites = 400;
   int refused = 0;
   const std::int64_t start = MonotonicNs();
@@ -214,10 +219,8 @@ TEST(SocketCanBus, AFullTransmitQueueIsRefusedAtOnceAndCounted) {
 // carry frames again, without being reopened.
 TEST(SocketCanBus, AnInterfaceThatGoesDownAndUpIsReportedAndResumed) {
   ACE_REQUIRE_CAN_INTERFACE(test::ClassicVcanName());
-  SocketCanOptions options;
-  options.interface = test::ClassicVcanName();
-  SocketCanBus tx(options);
-  SocketCanBus rx(options);
+  SocketCanBus tx(On(test::ClassicVcanName()));
+  SocketCanBus rx(On(test::ClassicVcanName()));
   CanFrame got;
   ASSERT_EQ(tx.Write(Frame(0x123, 4)), CanStatus::kOk);
   ASSERT_EQ(ReadWithin(rx, got), CanStatus::kOk);
@@ -246,9 +249,7 @@ TEST(SocketCanBus, AnInterfaceThatGoesDownAndUpIsReportedAndResumed) {
 TEST(SocketCanBus, ControllerErrorReportsSetTheBusStateAndAreCounted) {
   const std::string name = test::ClassicVcanName();
   ACE_REQUIRE_CAN_INTERFACE(name);
-  SocketCanOptions options;
-  options.interface = name;
-  SocketCanBus bus(options);
+  SocketCanBus bus(On(name));
   std::uint64_t seen = 0;
   auto report = [&](std::uint32_t error_class, std::uint8_t status) {
     ASSERT_EQ(test::InjectErrorFrame(name, error_class, status), "");

@@ -5,7 +5,6 @@
 #include <signal.h>
 #include <spawn.h>
 #include <sys/socket.h>
-#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -30,6 +29,7 @@
 #include "ace/msgs/cdr.hpp"
 #include "source_tree.hpp"
 #include "tool_runner.hpp"
+#include "unix_socket.hpp"
 
 extern char** environ;
 
@@ -207,14 +207,8 @@ TEST(ControllerCli, TelemetryAndCommandsOverDds) {
 TEST(ControllerCli, TellsTheServiceManagerReadyWatchdogAndStopping) {
   // A unix datagram socket standing in for systemd's, named by NOTIFY_SOCKET as systemd does.
   const std::string path = (TestDir() / "notify.sock").string();
-  std::filesystem::remove(path);
-  const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  ASSERT_GE(fd, 0);
-  sockaddr_un address{};
-  address.sun_family = AF_UNIX;
-  ASSERT_LT(path.size(), sizeof(address.sun_path));
-  path.copy(address.sun_path, path.size());
-  ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof(address)), 0);
+  const int fd = BindUnixDatagramSocket(path);
+  ASSERT_GE(fd, 0) << path;
   // Read while it runs: a unix datagram socket queues only net.unix.max_dgram_qlen (10)
   // messages, and sd_notify then blocks, as it would against a service manager that stopped
   // reading (the supervisor thread, never the CAN thread).

@@ -31,6 +31,18 @@ std::string Hex(std::span<const std::byte> data) {
   return hex;
 }
 
+// The message decoded as "message" where `schema` is one of ours (and the bytes decode), else
+// its bytes as "data_hex".
+void PutPayload(nlohmann::json& j, std::string_view schema, std::span<const std::byte> data) {
+  const std::optional<nlohmann::json> decoded =
+      schema.empty() ? std::nullopt : DecodeMessageJson(schema, data);
+  if (decoded) {
+    j["message"] = *decoded;
+  } else {
+    j["data_hex"] = Hex(data);
+  }
+}
+
 void PrintProblems(const io::McapReadReport& report, std::ostream& out) {
   if (report.problems.empty()) return;
   out << "problems:\n";
@@ -99,13 +111,7 @@ nlohmann::json MessageJson(const io::McapDiffMessage& m) {
                       {"in_topic", m.in_topic},
                       {"log_time", m.log_time_ns},
                       {"publish_time", m.publish_time_ns}};
-  const std::optional<nlohmann::json> decoded =
-      m.schema.empty() ? std::nullopt : DecodeMessageJson(m.schema, m.data);
-  if (decoded) {
-    j["message"] = *decoded;
-  } else {
-    j["data_hex"] = Hex(m.data);
-  }
+  PutPayload(j, m.schema, m.data);
   return j;
 }
 
@@ -135,15 +141,9 @@ int RunLogCat(const std::filesystem::path& file, const std::string& topic, std::
                                {"log_time", message.log_time_ns},
                                {"publish_time", message.publish_time_ns}};
         const auto schema_it = reader.schemas().find(message.channel->schema_id);
-        std::optional<nlohmann::json> decoded;
-        if (schema_it != reader.schemas().end() && message.channel->message_encoding == "cdr") {
-          decoded = DecodeMessageJson(schema_it->second.name, message.data);
-        }
-        if (decoded) {
-          line["message"] = *decoded;
-        } else {
-          line["data_hex"] = Hex(message.data);
-        }
+        const bool ours =
+            schema_it != reader.schemas().end() && message.channel->message_encoding == "cdr";
+        PutPayload(line, ours ? schema_it->second.name : "", message.data);
         out << line.dump() << '\n';
       },
       topic);

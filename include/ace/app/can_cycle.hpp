@@ -139,6 +139,9 @@ class CanCycle {
   std::size_t joints() const { return joints_.size(); }
   const io::Cia402Master& master(std::size_t bus) const { return *buses_[bus].master; }
   std::size_t buses() const { return buses_.size(); }
+  // The names of the buses in the order of buses() and of the diagnostics (the configured
+  // buses that have drives).
+  std::vector<std::string> bus_names() const;
   // Sim mode: the simulated drive of joint j and the in-process bus of bus b, for the
   // simulator's fault injection (nullptr in live mode).
   sim::SimulatedCia402Drive* simulated_drive(std::size_t j);
@@ -147,7 +150,8 @@ class CanCycle {
   // Sim mode with daemon.estop.bus set: the simulated safety controller (else nullptr).
   sim::SimulatedSafetyController* simulated_safety() { return safety_.get(); }
   // Whether the emergency-stop input permitted motion at the last cycle (true without one).
-  bool estop_permitted() const { return estop_permitted_.load(std::memory_order_acquire); }
+  // The CAN thread's (and tests') view; nothing else reads it.
+  bool estop_permitted() const { return !estop_ || estop_->Permitted(last_wake_ns_); }
 
  private:
   struct Bus {
@@ -200,7 +204,6 @@ class CanCycle {
   std::atomic<Motion> motion_{Motion::kDisarmed};
   std::unique_ptr<io::EstopInput> estop_;
   std::unique_ptr<sim::SimulatedSafetyController> safety_;  // sim mode
-  std::atomic<bool> estop_permitted_{true};
   std::uint64_t estop_stops_ = 0;
   std::atomic<bool> shutdown_done_{false};
   core::SpscQueue<RobotSample> robot_samples_;

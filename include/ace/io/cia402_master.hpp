@@ -59,6 +59,11 @@ double Cia402CycleLoad(const Cia402MasterOptions& options);
 // figures (the one message of the configuration check and of the master's constructor).
 std::string Cia402LoadProblem(const Cia402MasterOptions& options);
 
+// Whether the master or one of its drives uses the 11-bit identifier `id` (NMT, SYNC, and per
+// node EMCY, TPDO1-2, RPDO1-2, SDO both ways, heartbeat; the master's node id included): another
+// user of the bus must keep off them.
+bool Cia402UsesIdentifier(const Cia402MasterOptions& options, std::uint32_t id);
+
 struct DriveSetpoint {
   double position = 0.0;  // rad or m
   double velocity = 0.0;  // feed-forward, used where velocity_offset is mapped
