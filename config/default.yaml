@@ -191,6 +191,31 @@ perception:
     max_evaluations: 6000  # CMA-ES budget
     seed: 1
 
+gcs:                       # gaze control: the three event cameras' mirrors and lenses (docs/spin.md)
+  rate_hz: 500.0           # commands per second to each unit [Hz]
+  home_point: [1.6, 0.0, 1.0]  # where the units look without a track: the opponent's strike [m]
+  compensate_delay: true   # aim at the ball predicted one actuator lag ahead
+  command_timeout: 0.01    # a unit ramps on from its last command at most this long, then holds [s]
+  focal_px: 9000.0         # the telephoto's focal length (the ball 120 px across at 3 m) [px]
+  entrance_pupil: 0.025    # the lens's aperture, for the defocus blur [m]
+  camera_to_mirror: 0.05   # camera centre to the first mirror's pivot [m]
+  mirror_spacing: 0.03     # first mirror's pivot to the second's (the aperture) [m]
+  mirror:                  # both mirrors of every unit (galvanometer scanners)
+    limit: 0.35            # mechanical angle either side of zero (the line of sight turns twice as far) [rad]
+    max_rate: 50.0         # [rad/s]
+    bandwidth: 150.0       # -3 dB of the first-order response [Hz]
+    latency: 0.0005        # command sent to motion starting [s]
+  lens:                    # the electrically tunable lens, as the focus distance's inverse
+    min_focus: 0.0         # focused at infinity [1/m]
+    max_focus: 2.0         # focused at 0.5 m [1/m]
+    max_rate: 50.0         # [1/(m s)]
+    bandwidth: 30.0        # [Hz]
+    latency: 0.001         # [s]
+  units:                   # aperture (the second mirror's pivot) [m] and boresight at zero angles
+    side_right: {aperture: [0.0, -2.5, 1.2], boresight: [0.0, 1.0, -0.08]}
+    side_left:  {aperture: [0.0, 2.5, 1.2], boresight: [0.0, -1.0, -0.08]}
+    robot_end:  {aperture: [-3.5, 0.0, 2.0], boresight: [1.0, 0.0, -0.25]}
+
 daemon:                    # ace-controller (docs/operations.md)
   mode: sim                # live: SocketCAN and the real sensors; sim: the simulated drives; replay: a sensor log (--log)
   lock_memory: true        # mlockall at start-up (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)

@@ -70,6 +70,7 @@ AceConfig ParseAceConfig(const core::ConfigDocument& document) {
   config.perception = perception::ParsePerceptionConfig(perception);
   perception.ExpectNoOtherKeys();
   config.log = ParseLogOptions(root.Child("log"));
+  config.gaze = spin::ParseGazeConfig(root.Child("gcs"));
   config.demo = ParseDemoConfig(root.Child("demo"));
   config.daemon = ParseDaemonConfig(root.Child("daemon"), config.joint_dynamics);
   root.ExpectNoOtherKeys();

@@ -15,11 +15,13 @@
 #include <stdexcept>
 #include <utility>
 
-#include "crc32.hpp"
+#include "ace/core/crc32.hpp"
 #include "mcap_records.hpp"
 
 namespace ace::io {
 namespace {
+
+using core::Crc32;
 
 using mcap::ByteReader;
 using mcap::kRecordPrefixSize;

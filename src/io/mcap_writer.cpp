@@ -15,13 +15,15 @@
 #include <utility>
 #include <vector>
 
-#include "crc32.hpp"
+#include "ace/core/crc32.hpp"
 #include "mcap_records.hpp"
 
 // ACE_VERSION is the project version, defined by src/io/CMakeLists.txt.
 
 namespace ace::io {
 namespace {
+
+using core::Crc32;
 
 using mcap::BeginRecord;
 using mcap::Buffer;

@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "../../src/io/crc32.hpp"
+#include "ace/core/crc32.hpp"
 #include "ace/io/mcap_reader.hpp"
 #include "ace/io/mcap_writer.hpp"
 #include "allocation_counter.hpp"
@@ -28,7 +28,7 @@ namespace fs = std::filesystem;
 namespace io = ace::io;
 
 // McapReader and McapWriter also name test suites here, so those two are always io::-qualified.
-using ace::io::Crc32;
+using ace::core::Crc32;
 using ace::io::McapChannel;
 using ace::io::McapCompression;
 using ace::io::McapMessage;

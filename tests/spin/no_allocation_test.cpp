@@ -1,10 +1,14 @@
 // The spin module's per-window paths allocate nothing after set-up: the decoder, the time
-// surface and the fusion run on the pipeline's threads.
+// surface and the fusion run on the pipeline's threads, the gaze control and its link on the
+// gcs thread.
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "ace/spin/evt3.hpp"
+#include "ace/spin/gaze.hpp"
+#include "ace/spin/gcs_link.hpp"
 #include "ace/spin/spin_fusion.hpp"
 #include "ace/spin/time_surface.hpp"
 #include "allocation_counter.hpp"
@@ -58,6 +62,33 @@ TEST(SpinPaths, DecodingSurfacesAndFusionDoNotAllocate) {
   EXPECT_TRUE(fused.valid);
   EXPECT_EQ(fused.source, SpinSource::kCmax);
   EXPECT_EQ(after, before) << (test::kCountsEveryAllocation ? "" : "(operator new only)");
+}
+
+TEST(SpinPaths, GazeControlAndItsLinkDoNotAllocate) {
+  const core::ConfigDocument doc =
+      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml");
+  const GazeConfig config = ParseGazeConfig(doc.Root().Child("gcs"));
+  const physics::PhysicsParams physics;
+  perception::BallTracker tracker(physics, perception::BallTrackerSettings{});
+  GazeController controller(config.systems[0], config);
+  GcsCommandReceiver receiver("127.0.0.1", 0);
+  GcsCommandSender sender("127.0.0.1", receiver.port());
+  int received = 0;
+  const auto take = [&received](const GcsCommandDatagram&) { ++received; };
+
+  const std::uint64_t before = test::AllocationCount();
+  for (int i = 0; i < 40; ++i) {
+    const double t = 0.005 * i;
+    tracker.Update(t, Eigen::Vector3d(1.4 - 10.0 * t, 0.2, 1.0),
+                   Eigen::Matrix3d::Identity() * 4e-6);
+    const GazeCommand command = controller.Update(t + 0.001, tracker);
+    sender.Send(command, 0, static_cast<std::int64_t>(i) * 5'000'000);
+    receiver.Wait(100);
+    receiver.Receive(take);
+  }
+  EXPECT_EQ(test::AllocationCount() - before, 0u);
+  EXPECT_EQ(received, 40);
+  EXPECT_GT(controller.counters().commands, controller.counters().home);
 }
 
 }  // namespace

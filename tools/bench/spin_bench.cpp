@@ -3,17 +3,20 @@
 // issue's 50 million events/s: a ball-like stream (edges of a spinning ball in the 320 x 320
 // crop: same-microsecond runs of neighbouring columns, encoded as vectors, as a sensor does)
 // and the worst case for the decoder per event (every event alone on its row and microsecond:
-// TIME_LOW, ADDR_Y, ADDR_X, 6 bytes each). Both from a fixed seed.
+// TIME_LOW, ADDR_Y, ADDR_X, 6 bytes each). Both from a fixed seed. And one gaze-control update.
 #include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
 #include "ace/core/random.hpp"
+#include "ace/perception/ball_tracker.hpp"
 #include "ace/spin/evt3.hpp"
+#include "ace/spin/gaze.hpp"
 #include "ace/spin/time_surface.hpp"
 
 namespace {
@@ -166,5 +169,35 @@ void BM_SpinTimeSurfaceRender(benchmark::State& state) {
 BENCHMARK(BM_SpinTimeSurfaceRender)
     ->Unit(benchmark::kMicrosecond)
     ->ComputeStatistics("max", Slowest);
+
+// Gaze control, per unit and command (500 Hz per unit, three units): one controller update
+// against a tracker holding a track (two predictions, two aims and the focus) as the ball
+// crosses the court, so each aim starts from the previous command.
+void BM_SpinGazeUpdate(benchmark::State& state) {
+  const ace::core::ConfigDocument doc =
+      ace::core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml");
+  const GazeConfig config = ParseGazeConfig(doc.Root().Child("gcs"));
+  const ace::physics::PhysicsParams physics;
+  ace::perception::BallTracker tracker(physics, ace::perception::BallTrackerSettings{});
+  const Eigen::Vector3d p0(1.4, 0.3, 1.0);
+  const Eigen::Vector3d v(-10.0, -0.4, 1.5);
+  for (int i = 0; i < 10; ++i) {
+    const double t = 0.005 * i;
+    tracker.Update(t, p0 + v * t + Eigen::Vector3d(0, 0, -4.9 * t * t),
+                   Eigen::Matrix3d::Identity() * 4e-6);
+  }
+  GazeController controller(config.systems[0], config);
+  double now = 0.045;
+  for (auto _ : state) {
+    const GazeCommand command = controller.Update(now, tracker);
+    benchmark::DoNotOptimize(command);
+    now += 0.002;
+    if (now > 0.1) now = 0.045;  // stay within the track's life (lost after 0.1 s)
+  }
+  state.counters["tracking"] =
+      static_cast<double>(controller.counters().commands - controller.counters().home) /
+      static_cast<double>(controller.counters().commands);
+}
+BENCHMARK(BM_SpinGazeUpdate)->Unit(benchmark::kMicrosecond)->ComputeStatistics("max", Slowest);
 
 }  // namespace

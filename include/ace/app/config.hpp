@@ -21,6 +21,7 @@
 #include "ace/sim/episode.hpp"
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
+#include "ace/spin/gaze.hpp"
 
 namespace ace::app {
 
@@ -46,6 +47,7 @@ struct AceConfig {
   sim::CameraMasksConfig cameras;         // the simulated rig's masks (sim run --render cameras)
   perception::PlacementConfig placement;  // ace-tool calib place
   perception::PerceptionConfig perception;  // the rig and the ball pipeline
+  spin::GazeConfig gaze;                    // the gaze-control units
   io::McapWriterOptions log;
   DemoConfig demo;
   DaemonConfig daemon;        // ace-controller

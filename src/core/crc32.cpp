@@ -1,11 +1,11 @@
 // Table-driven CRC-32 (zlib polynomial), eight bytes per step ("slicing-by-8"): the writer runs it
 // over every byte of a log twice (chunk CRC and data section CRC), so the byte-at-a-time loop
 // would be a visible share of the write cost. The tables are computed at compile time.
-#include "crc32.hpp"
+#include "ace/core/crc32.hpp"
 
 #include <array>
 
-namespace ace::io {
+namespace ace::core {
 namespace {
 
 constexpr std::uint32_t kReflectedPolynomial = 0xEDB88320u;
@@ -60,4 +60,4 @@ std::uint32_t Crc32(std::span<const std::byte> data, std::uint32_t crc) {
   return ~c;
 }
 
-}  // namespace ace::io
+}  // namespace ace::core

@@ -1,6 +1,6 @@
 // Tests of the CRC-32 that MCAP files carry: the standard check values of the zlib CRC, and the
 // eight-bytes-at-a-time path against a bit-by-bit reference on every length and alignment.
-#include "../../src/io/crc32.hpp"
+#include "ace/core/crc32.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <string_view>
 #include <vector>
 
-namespace ace::io {
+namespace ace::core {
 namespace {
 
 std::span<const std::byte> Bytes(std::string_view text) {
@@ -78,4 +78,4 @@ TEST(Crc32, ContinuingFromPreviousResultEqualsOneCall) {
 }
 
 }  // namespace
-}  // namespace ace::io
+}  // namespace ace::core
