@@ -150,6 +150,25 @@ Eigen::Vector3d VirtualCentre(const GcsGeometry& gcs, const GcsState& state) {
   return Reflect(after_0, m1.pivot, m1.Normal(state.mirror[1]));
 }
 
+perception::CameraCalibration VirtualCamera(const GcsGeometry& gcs, const GcsState& state,
+                                            int width, int height) {
+  // H0(H1(x)) - C = M0 M1 (x - VirtualCentre), M = I - 2 n n' the reflections' linear parts.
+  const auto reflection = [](const Eigen::Vector3d& n) -> Eigen::Matrix3d {
+    return Eigen::Matrix3d::Identity() - 2.0 * n * n.transpose();
+  };
+  perception::CameraCalibration camera;
+  camera.name = gcs.name;
+  camera.width = width;
+  camera.height = height;
+  camera.camera_matrix << gcs.focal_px, 0.0, (width - 1) / 2.0, 0.0, gcs.focal_px,
+      (height - 1) / 2.0, 0.0, 0.0, 1.0;
+  camera.rotation = gcs.world_from_camera.transpose() *
+                    reflection(gcs.mirrors[0].Normal(state.mirror[0])) *
+                    reflection(gcs.mirrors[1].Normal(state.mirror[1]));
+  camera.translation = -camera.rotation * VirtualCentre(gcs, state);
+  return camera;
+}
+
 double DefocusBlurPx(const GcsGeometry& gcs, double focus, double distance) {
   return gcs.focal_px * gcs.entrance_pupil * std::abs(focus - 1.0 / distance);
 }

@@ -17,6 +17,7 @@
 #include "ace/core/random.hpp"
 #include "ace/perception/ball_tracker.hpp"
 #include "ace/physics/predictor.hpp"
+#include "ace/sim/event_camera.hpp"
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
 #include "ace/spin/gcs_link.hpp"
@@ -85,6 +86,56 @@ TEST(SimulatedGcsOptics, ARampIsFollowedOneTimeConstantBehindUntilTheCommandTime
   EXPECT_NEAR(optics.state().mirror[0], 2.0 * g.command_timeout, 1e-7);
   optics.Advance(1.0);
   EXPECT_NEAR(optics.state().mirror[0], 2.0 * g.command_timeout, 1e-9);
+}
+
+// The event camera rendered through a unit's mirrors (its virtual camera): aimed at the ball,
+// the events sit around the crop centre; with mirror 0 turned 1 mrad off, they move by what
+// ImageOffset predicts (about 18 px).
+TEST(GazeRendering, EventsThroughTheMirrorsSitWhereTheOpticsPutTheBall) {
+  if (test::kSweepDivisor > 1)
+    GTEST_SKIP() << "the renderer takes minutes under the sanitizers: the Release build runs it";
+  const spin::GcsGeometry g = OneUnit();
+  BallMotion motion;
+  motion.p0 = Eigen::Vector3d(0.3, 0.1, 1.0);
+  motion.v = Eigen::Vector3d(-4.0, 0.5, 0.2);
+  motion.w = Eigen::Vector3d(20.0, -300.0, 100.0);
+  const double t_mid = 0.0015;
+  const spin::AimResult aim = spin::Aim(g, motion.Position(t_mid), spin::GcsState{});
+  ASSERT_TRUE(aim.converged);
+  spin::GcsState off = aim.state;
+  off.mirror[0] += 0.001;
+  // Where the events are: the middle of their 1st and 99th percentiles per axis (the ball's disc
+  // swept over the window, centred on its middle; the lighting and the print make the events
+  // lopsided, and the background noise lands anywhere in the crop).
+  const auto centroid = [&](const spin::GcsState& state, std::size_t& count) {
+    const EventCameraParams params;
+    EventCameraRenderer renderer(
+        spin::VirtualCamera(g, state, params.sensor.width, params.sensor.height), params,
+        BallAppearance{}, SceneLighting{}, 5);
+    std::vector<spin::Event> events;
+    renderer.Render(motion, 0.0, 0.0, events);
+    renderer.Render(motion, 0.0, 2.0 * t_mid, events);
+    count = events.size();
+    std::vector<double> xs, ys;
+    for (const spin::Event& e : events) {
+      xs.push_back(e.x);
+      ys.push_back(e.y);
+    }
+    const auto middle = [](std::vector<double>& v) {
+      std::sort(v.begin(), v.end());
+      return 0.5 * (v[v.size() / 100] + v[v.size() - 1 - v.size() / 100]);
+    };
+    return Eigen::Vector2d(middle(xs), middle(ys));
+  };
+  std::size_t aimed_events = 0, off_events = 0;
+  const Eigen::Vector2d aimed = centroid(aim.state, aimed_events);
+  const Eigen::Vector2d moved = centroid(off, off_events);
+  ASSERT_GT(aimed_events, 1000u);
+  EXPECT_LT((aimed - Eigen::Vector2d(639.5, 359.5)).norm(), 5.0);
+  const Eigen::Vector2d predicted = spin::ImageOffset(g, off, motion.Position(t_mid));
+  EXPECT_GT(predicted.norm(), 10.0);
+  EXPECT_LT((moved - aimed - predicted).norm(), 1.0)
+      << "moved " << (moved - aimed).transpose() << ", predicted " << predicted.transpose();
 }
 
 struct TrackingFigures {

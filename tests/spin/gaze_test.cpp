@@ -1,6 +1,7 @@
 #include "ace/spin/gaze.hpp"
 
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -124,6 +125,29 @@ TEST(GazeGeometry, APointBeyondTheLimitsIsNotCentredAndTheAnglesStayInside) {
       EXPECT_LE(std::abs(angle), limit);
     }
     EXPECT_TRUE(std::isfinite(aim.state.focus));
+  }
+}
+
+TEST(GazeGeometry, TheVirtualCameraProjectsAsTheMirrorsDo) {
+  const GazeConfig config = DefaultGazeConfig();
+  core::Rng rng(9);
+  for (const GcsGeometry& g : config.systems) {
+    for (int i = 0; i < 50; ++i) {
+      GcsState state;
+      state.mirror = {rng.Uniform(-0.3, 0.3), rng.Uniform(-0.3, 0.3)};
+      const perception::CameraCalibration calibration = VirtualCamera(g, state, 1280, 720);
+      ASSERT_EQ(perception::CheckCalibration(calibration), "");  // a proper rotation among others
+      const perception::CameraModel camera(calibration);
+      // A point the line of sight passes near, 2 to 5 m out.
+      const Eigen::Vector3d x =
+          camera.centre() +
+          rng.Uniform(2.0, 5.0) *
+              camera.Ray(Eigen::Vector2d(rng.Uniform(500.0, 780.0), rng.Uniform(220.0, 500.0)));
+      const std::optional<Eigen::Vector2d> pixel = camera.Project(x);
+      ASSERT_TRUE(pixel.has_value());
+      const Eigen::Vector2d expected = ImageOffset(g, state, x) + Eigen::Vector2d(639.5, 359.5);
+      EXPECT_LT((*pixel - expected).norm(), 1e-6) << g.name;
+    }
   }
 }
 

@@ -99,7 +99,7 @@ class PrintedFace {
 
 // A GCS camera looking straight at `target` along world +y from `distance` before it, level, a
 // pinhole of `focal_px` on the whole sensor: the camera of `ace-tool events render`, the
-// benchmarks and the tests, until the GCS's mirrors are modelled.
+// benchmarks and the tests. A unit's view through its mirrors is spin::VirtualCamera.
 perception::CameraCalibration StraightOnGcsCamera(const Eigen::Vector3d& target, double distance,
                                                   double focal_px,
                                                   spin::SensorGeometry sensor = {});

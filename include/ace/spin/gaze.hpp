@@ -15,6 +15,7 @@
 
 #include "ace/core/config.hpp"
 #include "ace/perception/ball_tracker.hpp"
+#include "ace/perception/camera_model.hpp"
 
 namespace ace::spin {
 
@@ -98,6 +99,12 @@ Eigen::Vector2d ImageOffset(const GcsGeometry& gcs, const GcsState& state,
 // The camera's centre as seen from the world through both mirrors (the virtual camera); the
 // length of the light's path from x to the camera is |x - VirtualCentre|.
 Eigen::Vector3d VirtualCentre(const GcsGeometry& gcs, const GcsState& state);
+// The camera as the world sees it through the mirrors at `state`: a pinhole at VirtualCentre,
+// its rotation the camera's composed with both reflections (two reflections make a proper
+// rotation), the principal point at the centre of a width x height sensor (the crop's centre).
+// Its projection of a point is ImageOffset plus the principal point; the event renderer takes it.
+perception::CameraCalibration VirtualCamera(const GcsGeometry& gcs, const GcsState& state,
+                                            int width, int height);
 // The diameter of the defocus blur of a point at distance `distance` with the lens focused at
 // `focus` dioptres [px]: focal_px * entrance_pupil * |focus - 1 / distance|.
 double DefocusBlurPx(const GcsGeometry& gcs, double focus, double distance);
