@@ -90,6 +90,11 @@ GazeConfig ParseGazeConfig(const core::ConfigNode& gcs) {
 
   const core::ConfigNode mirror = gcs.Child("mirror");
   c.command_timeout = gcs.Number("command_timeout", NumberRange::Positive(1.0), "s");
+  if (c.command_timeout < 1.0 / c.rate_hz)
+    throw core::ConfigError(gcs.path() +
+                            ".command_timeout: expected at least one command period (" +
+                            std::to_string(1.0 / c.rate_hz) +
+                            " s at rate_hz), or the units stop ramping between commands");
   const double limit =
       mirror.Number("limit", NumberRange{0.0, std::numbers::pi / 4.0, true, false}, "rad");
   const AxisDynamics mirror_axis = ReadAxis(mirror, -limit, limit, "rad/s");
@@ -173,53 +178,68 @@ double DefocusBlurPx(const GcsGeometry& gcs, double focus, double distance) {
   return gcs.focal_px * gcs.entrance_pupil * std::abs(focus - 1.0 / distance);
 }
 
+double FocusFor(const GcsGeometry& gcs, const Eigen::Vector3d& x, const GcsState& mirrors) {
+  const double distance = (x - VirtualCentre(gcs, mirrors)).norm();
+  return std::clamp(1.0 / std::max(distance, 1e-3), gcs.focus_dynamics.min, gcs.focus_dynamics.max);
+}
+
 AimResult Aim(const GcsGeometry& gcs, const Eigen::Vector3d& x, const GcsState& start) {
   constexpr int kMaxIterations = 10;
   constexpr double kTolerancePx = 1e-3;
   constexpr double kStep = 1e-6;  // finite-difference step [rad]
-  const auto clamp_to = [&gcs](GcsState& s) {
-    bool inside = true;
-    for (int i = 0; i < 2; ++i) {
-      const AxisDynamics& d = gcs.mirror_dynamics[i];
-      const double clamped = std::clamp(s.mirror[i], d.min, d.max);
-      inside = inside && clamped == s.mirror[i];
-      s.mirror[i] = clamped;
-    }
-    return inside;
-  };
+  const auto& limits = gcs.mirror_dynamics;
 
   AimResult out;
   GcsState s = start;
-  clamp_to(s);
+  for (int i = 0; i < 2; ++i)
+    s.mirror[i] = std::clamp(s.mirror[i], limits[i].min, limits[i].max);
   Eigen::Vector2d r = ImageOffset(gcs, s, x);
   if (!r.allFinite()) {
     s.mirror = {0.0, 0.0};
     r = ImageOffset(gcs, s, x);
   }
-  out.converged = false;
+  // Gauss-Newton within the limits: an axis at a limit whose step points outward stays there and
+  // the other axis alone takes the least-squares step.
+  std::array<bool, 2> pinned = {false, false};
   for (int iteration = 0; iteration < kMaxIterations && r.allFinite(); ++iteration) {
-    if (r.norm() < kTolerancePx) {
-      out.converged = true;
-      break;
-    }
+    if (r.norm() < kTolerancePx) break;
     Eigen::Matrix2d jacobian;
     for (int i = 0; i < 2; ++i) {
       GcsState moved = s;
-      moved.mirror[i] += kStep;
-      jacobian.col(i) = (ImageOffset(gcs, moved, x) - r) / kStep;
+      moved.mirror[i] += s.mirror[i] + kStep <= limits[i].max ? kStep : -kStep;
+      jacobian.col(i) = (ImageOffset(gcs, moved, x) - r) / (moved.mirror[i] - s.mirror[i]);
     }
-    const Eigen::Vector2d step = jacobian.partialPivLu().solve(-r);
+    Eigen::Vector2d step = jacobian.partialPivLu().solve(-r);
     if (!step.allFinite()) break;
-    s.mirror[0] += step[0];
-    s.mirror[1] += step[1];
-    clamp_to(s);  // a point beyond the limits ends held at them, not converged
-    r = ImageOffset(gcs, s, x);
+    for (int i = 0; i < 2; ++i) {
+      pinned[i] = (s.mirror[i] >= limits[i].max && step[i] > 0.0) ||
+                  (s.mirror[i] <= limits[i].min && step[i] < 0.0);
+    }
+    if (pinned[0] && pinned[1]) break;
+    for (int i = 0; i < 2; ++i) {
+      if (!pinned[1 - i]) continue;
+      const Eigen::Vector2d column = jacobian.col(i);
+      step[i] = -column.dot(r) / column.squaredNorm();
+      step[1 - i] = 0.0;
+    }
+    GcsState next = s;
+    for (int i = 0; i < 2; ++i)
+      next.mirror[i] = std::clamp(s.mirror[i] + step[i], limits[i].min, limits[i].max);
+    Eigen::Vector2d r_next = ImageOffset(gcs, next, x);
+    // A step that loses the point (behind the camera) is halved until it does not.
+    for (int halving = 0; halving < 8 && !r_next.allFinite(); ++halving) {
+      for (int i = 0; i < 2; ++i)
+        next.mirror[i] = 0.5 * (next.mirror[i] + s.mirror[i]);
+      r_next = ImageOffset(gcs, next, x);
+    }
+    if (!r_next.allFinite()) break;
+    s = next;
+    r = r_next;
   }
-  if (r.allFinite() && r.norm() < kTolerancePx) out.converged = true;
-  out.within_limits = out.converged;  // a point the clamped mirrors cannot centre
-  const double distance = (x - VirtualCentre(gcs, s)).norm();
-  const AxisDynamics& lens = gcs.focus_dynamics;
-  s.focus = std::clamp(1.0 / std::max(distance, 1e-3), lens.min, lens.max);
+  out.converged = r.allFinite() && r.norm() < kTolerancePx;
+  // Not centred with an axis held at a limit, or not in view at all: beyond the limits.
+  out.within_limits = out.converged || (r.allFinite() && !(pinned[0] || pinned[1]));
+  s.focus = FocusFor(gcs, x, s);
   out.state = s;
   return out;
 }
@@ -232,12 +252,6 @@ GazeController::GazeController(const GcsGeometry& gcs, const GazeConfig& config)
       mirror_lag_(std::max(gcs.mirror_dynamics[0].Lag(), gcs.mirror_dynamics[1].Lag())),
       focus_lag_(gcs.focus_dynamics.Lag()) {
   last_ = Aim(gcs_, home_point_, GcsState{}).state;
-}
-
-double GazeController::FocusOn(const Eigen::Vector3d& x, const GcsState& mirrors) const {
-  const double distance = (x - VirtualCentre(gcs_, mirrors)).norm();
-  return std::clamp(1.0 / std::max(distance, 1e-3), gcs_.focus_dynamics.min,
-                    gcs_.focus_dynamics.max);
 }
 
 GazeCommand GazeController::Update(double now, const perception::BallTracker& tracker) {
@@ -274,13 +288,15 @@ GazeCommand GazeController::Update(double now, const perception::BallTracker& tr
   const AimResult aim = Aim(gcs_, mirror_target[0], last_);
   const AimResult next = Aim(gcs_, mirror_target[1], aim.state);
   command.state = aim.state;
-  command.state.focus = FocusOn(focus_target[0], aim.state);
-  if (aim.within_limits && next.within_limits)
+  command.state.focus = FocusFor(gcs_, focus_target[0], aim.state);
+  if (aim.converged && next.converged)
     for (int i = 0; i < 2; ++i)
       command.rate.mirror[i] = (next.state.mirror[i] - aim.state.mirror[i]) / period_;
-  command.rate.focus = (FocusOn(focus_target[1], next.state) - command.state.focus) / period_;
+  command.rate.focus =
+      (FocusFor(gcs_, focus_target[1], next.state) - command.state.focus) / period_;
   command.within_limits = aim.within_limits;
   if (!aim.within_limits) ++counters_.out_of_limits;
+  if (!aim.converged) ++counters_.not_converged;
   last_ = command.state;
   return command;
 }

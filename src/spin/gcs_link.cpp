@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <system_error>
 #include <type_traits>
 
@@ -42,7 +43,14 @@ T GetLe(const std::uint8_t* p) {
 }
 
 void PutFloat(std::uint8_t* p, double value) {
-  PutLe(p, std::bit_cast<std::uint32_t>(static_cast<float>(value)));
+  // Beyond float's range the conversion is undefined: such a value goes out as an infinity of
+  // its sign, which the decoder refuses.
+  constexpr double kMax = std::numeric_limits<float>::max();
+  const float f = std::abs(value) <= kMax || std::isnan(value)
+                      ? static_cast<float>(value)
+                      : std::copysign(std::numeric_limits<float>::infinity(),
+                                      static_cast<float>(value > 0.0 ? 1.0 : -1.0));
+  PutLe(p, std::bit_cast<std::uint32_t>(f));
 }
 double GetFloat(const std::uint8_t* p) {
   return static_cast<double>(std::bit_cast<float>(GetLe<std::uint32_t>(p)));
@@ -159,11 +167,16 @@ bool GcsSequenceCheck::Accept(std::uint32_t sequence) {
     // Serial-number arithmetic: newer when less than half the range ahead.
     const auto ahead = static_cast<std::int32_t>(sequence - last_);
     if (ahead <= 0) {
-      ++stale_;
-      return false;
+      if (++stale_in_a_row_ < kResyncAfter) {
+        ++stale_;
+        return false;
+      }
+      ++resyncs_;  // a new stream (the sender restarted): taken from here
+    } else {
+      lost_ += static_cast<std::uint32_t>(ahead) - 1;
     }
-    lost_ += static_cast<std::uint32_t>(ahead) - 1;
   }
+  stale_in_a_row_ = 0;
   started_ = true;
   last_ = sequence;
   ++accepted_;
@@ -199,7 +212,9 @@ bool GcsCommandSender::Send(const GazeCommand& command, std::uint8_t unit, std::
   return true;
 }
 
-GcsCommandReceiver::GcsCommandReceiver(const std::string& address, std::uint16_t port) {
+GcsCommandReceiver::GcsCommandReceiver(const std::string& address, std::uint16_t port,
+                                       std::uint8_t unit)
+    : unit_(unit) {
   const sockaddr_in at = ParseAddress(address, port, "GCS command receiver");
   socket_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (socket_ < 0) throw SocketError("GCS command receiver: socket for", address, port);
@@ -234,6 +249,10 @@ bool GcsCommandReceiver::ReceiveOne(GcsCommandDatagram& out) {
                                    : DecodeGcsCommand(std::span(buffer_.data(), length), out);
     if (error != GcsLinkError::kNone) {
       ++errors_[static_cast<int>(error)];
+      continue;
+    }
+    if (out.unit != unit_) {
+      ++wrong_unit_;
       continue;
     }
     if (sequence_.Accept(out.sequence)) return true;

@@ -128,6 +128,27 @@ TEST(GazeGeometry, APointBeyondTheLimitsIsNotCentredAndTheAnglesStayInside) {
   }
 }
 
+TEST(GazeGeometry, WithOneMirrorAtItsLimitTheOtherStillComesAsCloseAsItCan) {
+  const GcsGeometry g = DefaultGazeConfig().systems[0];
+  const Eigen::Vector3d x_axis = g.mirrors[1].axis;
+  const Eigen::Vector3d y_axis = g.boresight.cross(x_axis);
+  // Far beyond mirror 0's reach across, well within mirror 1's along y.
+  const Eigen::Vector3d x =
+      g.mirrors[1].pivot + 2.5 * (g.boresight + 3.0 * y_axis + 0.3 * x_axis).normalized();
+  const AimResult aim = Aim(g, x, GcsState{});
+  EXPECT_FALSE(aim.within_limits);
+  EXPECT_FALSE(aim.converged);
+  const int pinned = std::abs(aim.state.mirror[0]) == g.mirror_dynamics[0].max ? 0 : 1;
+  ASSERT_EQ(std::abs(aim.state.mirror[pinned]), g.mirror_dynamics[pinned].max);
+  // The free mirror sits where the offset is least: either way from it, the offset grows.
+  const double offset = ImageOffset(g, aim.state, x).norm();
+  for (double d : {-1e-4, 1e-4}) {
+    GcsState moved = aim.state;
+    moved.mirror[1 - pinned] += d;
+    EXPECT_GT(ImageOffset(g, moved, x).norm(), offset) << d;
+  }
+}
+
 TEST(GazeGeometry, TheVirtualCameraProjectsAsTheMirrorsDo) {
   const GazeConfig config = DefaultGazeConfig();
   core::Rng rng(9);
@@ -166,6 +187,8 @@ TEST(GazeConfig, BadValuesNameTheKey) {
   EXPECT_NE(ConfigErrorOf("gcs.mirror.limit=2.0").find("gcs.mirror.limit"), std::string::npos);
   EXPECT_NE(ConfigErrorOf("gcs.mirror.bandwidth=-1").find("gcs.mirror.bandwidth"),
             std::string::npos);
+  EXPECT_NE(ConfigErrorOf("gcs.command_timeout=0.001").find("gcs.command_timeout"),
+            std::string::npos);  // shorter than the 2 ms between commands
   EXPECT_EQ(ConfigErrorOf("gcs.rate_hz=1000"), "(no error)");
 }
 
@@ -206,6 +229,16 @@ TEST(GazeController, AimsAtTheHomePointWithoutATrackAndAheadByTheLagWithOne) {
   const Eigen::Vector3d focus_point = p0 + v * (now + g.focus_dynamics.Lag());
   EXPECT_NEAR(command.state.focus, 1.0 / (focus_point - VirtualCentre(g, command.state)).norm(),
               1e-4);
+
+  // The rate is what the next command will be: one period on, the state has moved by it.
+  const GazeCommand next = controller.Update(now + 0.002, tracker);
+  for (int i = 0; i < 2; ++i) {
+    const double moved = (next.state.mirror[i] - command.state.mirror[i]) / 0.002;
+    EXPECT_NEAR(command.rate.mirror[i], moved, 0.01 * std::abs(moved) + 1e-6) << i;
+  }
+  EXPECT_GT(std::abs(command.rate.mirror[0]) + std::abs(command.rate.mirror[1]), 0.5);
+  EXPECT_NEAR(command.rate.focus, (next.state.focus - command.state.focus) / 0.002,
+              0.01 * std::abs(command.rate.focus) + 1e-6);
 
   GazeConfig uncompensated = config;
   uncompensated.compensate_delay = false;

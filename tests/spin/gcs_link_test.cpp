@@ -143,6 +143,22 @@ TEST(GcsSequenceCheck, TakesOnlyNewerCommandsAcrossTheWrapAndCountsTheGaps) {
   EXPECT_EQ(check.accepted(), 4u);
   EXPECT_EQ(check.stale(), 2u);
   EXPECT_EQ(check.lost(), 4u);
+  EXPECT_EQ(check.resyncs(), 0u);
+}
+
+TEST(GcsSequenceCheck, ARestartedSenderIsFollowedAfterTwoDroppedCommands) {
+  GcsSequenceCheck check;
+  for (std::uint32_t s = 0; s < 100000; ++s)
+    ASSERT_TRUE(check.Accept(s));
+  // The controller restarts and counts from 0 again.
+  EXPECT_FALSE(check.Accept(0));
+  EXPECT_FALSE(check.Accept(1));
+  EXPECT_TRUE(check.Accept(2));  // the third in a row: a new stream
+  EXPECT_TRUE(check.Accept(3));
+  EXPECT_FALSE(check.Accept(3));  // and the usual rule from there
+  EXPECT_EQ(check.resyncs(), 1u);
+  EXPECT_EQ(check.stale(), 3u);
+  EXPECT_EQ(check.lost(), 0u);
 }
 
 // A raw datagram to the receiver, as a misbehaving sender would send it.
@@ -160,7 +176,7 @@ void SendRaw(std::uint16_t port, std::span<const std::uint8_t> bytes) {
 }
 
 TEST(GcsCommandLink, CommandsCrossARealUdpSocketAndBadDatagramsAreCountedAndSkipped) {
-  GcsCommandReceiver receiver("127.0.0.1", 0);
+  GcsCommandReceiver receiver("127.0.0.1", 0, 1);
   GcsCommandSender sender("127.0.0.1", receiver.port());
   std::vector<GcsCommandDatagram> got;
   const auto take = [&got](const GcsCommandDatagram& d) { got.push_back(d); };
@@ -179,6 +195,8 @@ TEST(GcsCommandLink, CommandsCrossARealUdpSocketAndBadDatagramsAreCountedAndSkip
   SendRaw(receiver.port(), junk);
   const std::vector<std::uint8_t> oversized(1000, 0x55);
   SendRaw(receiver.port(), oversized);
+  const Bytes other_unit = Encoded(ToDatagram(command, 2, 1000, 0));  // a swapped port
+  SendRaw(receiver.port(), other_unit);
   ASSERT_TRUE(sender.Send(command, 1, 200'000'000));
 
   for (int tries = 0; tries < 100 && got.size() < 101; ++tries) {
@@ -197,6 +215,7 @@ TEST(GcsCommandLink, CommandsCrossARealUdpSocketAndBadDatagramsAreCountedAndSkip
   EXPECT_EQ(receiver.sequence().stale(), 1u);
   EXPECT_EQ(receiver.sequence().lost(), 0u);
   EXPECT_EQ(receiver.errors(GcsLinkError::kBadLength), 2u);
+  EXPECT_EQ(receiver.wrong_unit(), 1u);
   EXPECT_EQ(sender.sent(), 101u);
   EXPECT_EQ(sender.dropped(), 0u);
 }

@@ -71,7 +71,7 @@ TEST(SpinPaths, GazeControlAndItsLinkDoNotAllocate) {
   const physics::PhysicsParams physics;
   perception::BallTracker tracker(physics, perception::BallTrackerSettings{});
   GazeController controller(config.systems[0], config);
-  GcsCommandReceiver receiver("127.0.0.1", 0);
+  GcsCommandReceiver receiver("127.0.0.1", 0, 0);
   GcsCommandSender sender("127.0.0.1", receiver.port());
   int received = 0;
   const auto take = [&received](const GcsCommandDatagram&) { ++received; };

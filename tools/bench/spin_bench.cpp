@@ -171,8 +171,9 @@ BENCHMARK(BM_SpinTimeSurfaceRender)
     ->ComputeStatistics("max", Slowest);
 
 // Gaze control, per unit and command (500 Hz per unit, three units): one controller update
-// against a tracker holding a track (two predictions, two aims and the focus) as the ball
-// crosses the court, so each aim starts from the previous command.
+// against a tracker holding a track (one prediction, two aims and the focus), 8 to 14 ms after
+// the track's latest point (the perception's latency and a frame period), each aim starting
+// from the previous command 2 ms before.
 void BM_SpinGazeUpdate(benchmark::State& state) {
   const ace::core::ConfigDocument doc =
       ace::core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml");
@@ -187,12 +188,11 @@ void BM_SpinGazeUpdate(benchmark::State& state) {
                    Eigen::Matrix3d::Identity() * 4e-6);
   }
   GazeController controller(config.systems[0], config);
-  double now = 0.045;
+  int step = 0;
   for (auto _ : state) {
+    const double now = 0.053 + 0.002 * (step++ % 4);  // the latest point is at 0.045 s
     const GazeCommand command = controller.Update(now, tracker);
     benchmark::DoNotOptimize(command);
-    now += 0.002;
-    if (now > 0.1) now = 0.045;  // stay within the track's life (lost after 0.1 s)
   }
   state.counters["tracking"] =
       static_cast<double>(controller.counters().commands - controller.counters().home) /

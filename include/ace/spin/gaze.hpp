@@ -112,25 +112,34 @@ double DefocusBlurPx(const GcsGeometry& gcs, double focus, double distance);
 struct AimResult {
   GcsState state;             // within the actuators' limits
   bool converged = true;      // the solve reached 1e-3 px
-  bool within_limits = true;  // false: the point cannot be centred (beyond the limits)
+  bool within_limits = true;  // false: not centred with a mirror held at its limit
 };
 
+// The focus, in dioptres within the lens's range, on x through the mirrors at `mirrors`.
+double FocusFor(const GcsGeometry& gcs, const Eigen::Vector3d& x, const GcsState& mirrors);
+
 // The mirror angles that put x at the crop centre (Gauss-Newton from `start`, which should be
-// the previous command), and the focus for its path length. Never allocates.
+// the previous command, within the limits: an axis held at a limit leaves the other to the
+// least-squares step), and the focus for its path length. Never allocates.
 AimResult Aim(const GcsGeometry& gcs, const Eigen::Vector3d& x, const GcsState& start);
 
 struct GazeCommand {
-  double t = 0.0;         // when it was computed and sent [s]
-  GcsState state;         // the value to be at when the command takes effect
-  GcsState rate;          // and how fast to go on from there [rad/s], [1/(m s)]
-  bool tracking = false;  // false: aimed at the home point
+  double t = 0.0;  // when it was computed and sent [s]
+  // Each axis's target from when the command takes effect: state + rate x (time since then).
+  // The state is aimed one lag ahead, so the axis, a lag behind its target, is there on time.
+  GcsState state;
+  GcsState rate;  // [rad/s], [1/(m s)]
+  // False: not following a tracked ball (aimed at the home point, or the last command held
+  // because the track could not be predicted).
+  bool tracking = false;
   bool within_limits = true;
 };
 
 struct GazeCounters {
   std::uint64_t commands = 0;
   std::uint64_t home = 0;           // commands without a track
-  std::uint64_t out_of_limits = 0;  // the ball could not be centred
+  std::uint64_t out_of_limits = 0;  // the ball could not be centred: a mirror at its limit
+  std::uint64_t not_converged = 0;  // the aim did not reach 1e-3 px (no rate sent)
   std::uint64_t no_prediction = 0;  // the track could not be predicted to the aim time
 };
 
@@ -139,19 +148,16 @@ class GazeController {
  public:
   GazeController(const GcsGeometry& gcs, const GazeConfig& config);
 
-  // The command at time `now`: the mirrors aim at the ball predicted to now plus the mirrors'
-  // lag, the lens focuses on it at now plus the lens's lag (both through the tracker's flight
-  // model), each with the rate that follows the ball on from there; or both at the home point,
-  // at rest, when the tracker has no track.
+  // The command at time `now`: the mirrors aim at the ball predicted (through the tracker's
+  // flight model) to now plus the mirrors' lag, the lens focuses on it at now plus the lens's lag
+  // (extrapolated from there along the velocity), each with the rate that follows the ball on;
+  // or both at the home point, at rest, when the tracker has no track.
   GazeCommand Update(double now, const perception::BallTracker& tracker);
 
   const GcsGeometry& geometry() const { return gcs_; }
   const GazeCounters& counters() const { return counters_; }
 
  private:
-  // The focus, in dioptres within the lens's range, on x through the mirrors at `mirrors`.
-  double FocusOn(const Eigen::Vector3d& x, const GcsState& mirrors) const;
-
   GcsGeometry gcs_;
   Eigen::Vector3d home_point_;
   bool compensate_delay_;

@@ -50,21 +50,29 @@ GcsLinkError DecodeGcsCommand(std::span<const std::uint8_t> datagram, GcsCommand
 
 // The receiving unit's rule for sequence numbers (serial-number arithmetic, so the 32-bit counter
 // may wrap): a command is taken only if it is newer than the last taken; older or repeated ones
-// are counted and dropped; a gap counts its missing numbers as lost.
+// are counted and dropped; a gap counts its missing numbers as lost. A restarted controller
+// counts from 0 again: kResyncAfter commands in a row that look stale are a new stream (the first
+// two are counted stale and dropped, the third is taken and counted as a resync), so a restart
+// costs two commands, not the old stream's length.
 class GcsSequenceCheck {
  public:
+  static constexpr int kResyncAfter = 3;
+
   bool Accept(std::uint32_t sequence);
 
   std::uint64_t accepted() const { return accepted_; }
   std::uint64_t stale() const { return stale_; }  // older than or equal to the last taken
   std::uint64_t lost() const { return lost_; }    // numbers skipped
+  std::uint64_t resyncs() const { return resyncs_; }
 
  private:
   bool started_ = false;
   std::uint32_t last_ = 0;
+  int stale_in_a_row_ = 0;
   std::uint64_t accepted_ = 0;
   std::uint64_t stale_ = 0;
   std::uint64_t lost_ = 0;
+  std::uint64_t resyncs_ = 0;
 };
 
 // The controller's end: one connected, non-blocking UDP socket per unit. A full socket buffer
@@ -95,8 +103,9 @@ class GcsCommandSender {
 // blocking; every datagram decoded, checked and sequenced, the errors counted by kind.
 class GcsCommandReceiver {
  public:
-  // Binds address:port (port 0: any free port, see port()). Throws std::system_error.
-  GcsCommandReceiver(const std::string& address, std::uint16_t port);
+  // Binds address:port (port 0: any free port, see port()) for unit `unit`: datagrams addressed
+  // to another unit are refused (a swapped port in a configuration). Throws std::system_error.
+  GcsCommandReceiver(const std::string& address, std::uint16_t port, std::uint8_t unit);
   ~GcsCommandReceiver();
   GcsCommandReceiver(const GcsCommandReceiver&) = delete;
   GcsCommandReceiver& operator=(const GcsCommandReceiver&) = delete;
@@ -120,6 +129,7 @@ class GcsCommandReceiver {
   std::uint16_t port() const { return port_; }
   const GcsSequenceCheck& sequence() const { return sequence_; }
   std::uint64_t errors(GcsLinkError error) const { return errors_[static_cast<int>(error)]; }
+  std::uint64_t wrong_unit() const { return wrong_unit_; }
 
  private:
   // The next datagram taken (skipping and counting refused ones); false when none is waiting.
@@ -127,6 +137,8 @@ class GcsCommandReceiver {
 
   int socket_ = -1;
   std::uint16_t port_ = 0;
+  std::uint8_t unit_ = 0;
+  std::uint64_t wrong_unit_ = 0;
   GcsSequenceCheck sequence_;
   std::array<std::uint64_t, kGcsLinkErrorCount> errors_{};
   std::array<std::uint8_t, 512> buffer_{};
