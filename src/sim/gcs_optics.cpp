@@ -30,6 +30,8 @@ SimulatedGcsOptics::SimulatedGcsOptics(const spin::GcsGeometry& gcs, const spin:
     ValueOf(state_, axis) = std::clamp(ValueOf(state_, axis), d.min, d.max);
   }
   initial_ = state_;
+  for (int axis = 0; axis < 3; ++axis)
+    longest_latency_ = std::max(longest_latency_, DynamicsOf(gcs_, axis).latency);
 }
 
 void SimulatedGcsOptics::Send(const spin::GazeCommand& command) {
@@ -62,10 +64,7 @@ void SimulatedGcsOptics::Step(double dt) {
   }
   t_ += dt;
   // A command is no longer needed once the next one has taken effect on every axis.
-  double longest_latency = 0.0;
-  for (int axis = 0; axis < 3; ++axis)
-    longest_latency = std::max(longest_latency, DynamicsOf(gcs_, axis).latency);
-  while (sent_.size() > 1 && sent_[1].t + longest_latency <= t_)
+  while (sent_.size() > 1 && sent_[1].t + longest_latency_ <= t_)
     sent_.pop_front();
 }
 

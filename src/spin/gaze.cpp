@@ -89,8 +89,8 @@ GazeConfig ParseGazeConfig(const core::ConfigNode& gcs) {
   const double spacing = gcs.Number("mirror_spacing", NumberRange::Positive(1.0), "m");
 
   const core::ConfigNode mirror = gcs.Child("mirror");
-  c.command_timeout = gcs.Number("command_timeout", NumberRange::Positive(1.0), "s");
-  if (c.command_timeout < 1.0 / c.rate_hz)
+  const double command_timeout = gcs.Number("command_timeout", NumberRange::Positive(1.0), "s");
+  if (command_timeout < 1.0 / c.rate_hz)
     throw core::ConfigError(gcs.path() +
                             ".command_timeout: expected at least one command period (" +
                             std::to_string(1.0 / c.rate_hz) +
@@ -127,7 +127,7 @@ GazeConfig ParseGazeConfig(const core::ConfigNode& gcs) {
     g.entrance_pupil = pupil;
     g.mirror_dynamics = {mirror_axis, mirror_axis};
     g.focus_dynamics = focus_axis;
-    g.command_timeout = c.command_timeout;
+    g.command_timeout = command_timeout;
     c.systems.push_back(std::move(g));
   }
   if (c.systems.empty() || c.systems.size() > 3)

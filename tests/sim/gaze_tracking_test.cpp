@@ -21,14 +21,14 @@
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
 #include "ace/spin/gcs_link.hpp"
+#include "source_tree.hpp"
 #include "test_scale.hpp"
 
 namespace ace::sim {
 namespace {
 
 spin::GazeConfig DefaultGazeConfig() {
-  const core::ConfigDocument doc =
-      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml");
+  const core::ConfigDocument doc = core::ConfigDocument::FromFile(test::DefaultConfigPath());
   return spin::ParseGazeConfig(doc.Root().Child("gcs"));
 }
 
@@ -172,8 +172,7 @@ TrackingFigures FollowShots(const spin::GazeConfig& config, std::size_t shots_us
   const physics::BallPredictor predictor(physics);
   const std::vector<Shot> shots =
       ReadShotsCsv(std::string(ACE_SOURCE_DIR) + "/config/shots/human.csv");
-  const core::ConfigDocument doc =
-      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml");
+  const core::ConfigDocument doc = core::ConfigDocument::FromFile(test::DefaultConfigPath());
   const SensorModelsConfig sensors = ParseSensorModelsConfig(doc.Root().Child("sim"));
   const BallPositionSensorParams& sensor_params = sensors.ball_position;
 

@@ -9,19 +9,18 @@
 #include <Eigen/Geometry>
 
 #include "ace/core/random.hpp"
+#include "source_tree.hpp"
 
 namespace ace::spin {
 namespace {
 
 GazeConfig DefaultGazeConfig() {
-  const core::ConfigDocument doc =
-      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml");
+  const core::ConfigDocument doc = core::ConfigDocument::FromFile(test::DefaultConfigPath());
   return ParseGazeConfig(doc.Root().Child("gcs"));
 }
 
 std::string ConfigErrorOf(const std::string& assignment) {
-  core::ConfigDocument doc =
-      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml");
+  core::ConfigDocument doc = core::ConfigDocument::FromFile(test::DefaultConfigPath());
   try {
     doc.Set(assignment);
     ParseGazeConfig(doc.Root().Child("gcs"));

@@ -12,6 +12,7 @@
 #include "ace/spin/spin_fusion.hpp"
 #include "ace/spin/time_surface.hpp"
 #include "allocation_counter.hpp"
+#include "source_tree.hpp"
 
 namespace ace::spin {
 namespace {
@@ -65,8 +66,7 @@ TEST(SpinPaths, DecodingSurfacesAndFusionDoNotAllocate) {
 }
 
 TEST(SpinPaths, GazeControlAndItsLinkDoNotAllocate) {
-  const core::ConfigDocument doc =
-      core::ConfigDocument::FromFile(std::string(ACE_SOURCE_DIR) + "/config/default.yaml");
+  const core::ConfigDocument doc = core::ConfigDocument::FromFile(test::DefaultConfigPath());
   const GazeConfig config = ParseGazeConfig(doc.Root().Child("gcs"));
   const physics::PhysicsParams physics;
   perception::BallTracker tracker(physics, perception::BallTrackerSettings{});

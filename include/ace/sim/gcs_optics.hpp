@@ -45,6 +45,7 @@ class SimulatedGcsOptics {
   spin::GcsState state_;
   spin::GcsState initial_;
   double t_;
+  double longest_latency_ = 0.0;  // of the three axes [s]
   std::deque<spin::GazeCommand> sent_;
 };
 

@@ -78,7 +78,6 @@ struct GazeConfig {
   // actuators get there (now plus their lag; the prediction also covers the perception's
   // latency). Off aims at the track's latest estimate as it is (for comparison).
   bool compensate_delay = true;
-  double command_timeout = 0.01;  // GcsGeometry::command_timeout of every unit [s]
   std::vector<GcsGeometry> systems;
 };
 
