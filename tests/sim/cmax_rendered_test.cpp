@@ -1,6 +1,7 @@
 // CMax on the simulated GCS camera's events (issue 5): the spin comes back from rendered windows.
 #include <algorithm>
 #include <cmath>
+#include <iostream>
 #include <numbers>
 #include <vector>
 
@@ -125,6 +126,11 @@ TEST(CmaxRendered, RecoversTheSpinFrom10To150RpsFromAFastEstimatesError) {
   }
   EXPECT_LE(Median(magnitude_errors), 2.0);
   EXPECT_LE(Median(axis_errors), 3.0);
+  std::cout << "CMax on " << rates.size() << " windows: magnitude error median "
+            << Median(magnitude_errors) << " %, worst "
+            << *std::max_element(magnitude_errors.begin(), magnitude_errors.end())
+            << " %; axis error median " << Median(axis_errors) << " deg, worst "
+            << *std::max_element(axis_errors.begin(), axis_errors.end()) << " deg\n";
 }
 
 // The covariance means what it says: over windows not used to calibrate the temperature, the
@@ -146,6 +152,8 @@ TEST(CmaxRendered, TheCovarianceIsCalibratedOnOtherWindows) {
     const Eigen::Vector3d e = r.w - w;
     chi2.push_back(e.dot(r.covariance.inverse() * e));
   }
+  std::cout << "CMax covariance: median of e' S^-1 e " << Median(chi2)
+            << " (chi-square(3): 2.37)\n";
   EXPECT_GT(Median(chi2), 2.37 / 4.0);
   EXPECT_LT(Median(chi2), 2.37 * 4.0);
 }

@@ -1,8 +1,11 @@
 #include "ace/spin/cmax.hpp"
 
+#include <cmath>
 #include <limits>
 
 #include <gtest/gtest.h>
+
+#include "ace/core/random.hpp"
 
 namespace ace::spin {
 namespace {
@@ -56,6 +59,34 @@ TEST(Cmax, TooFewEventsGiveNoEstimate) {
   EXPECT_STREQ(ToString(r.status), "too_few_events");
 }
 
+// A time-ordered window's stages are found by bisection, any other by a scan: both pick the
+// same events (every n-th of those in the stage's part of the window).
+TEST(Cmax, OrderedAndUnorderedWindowsSampleTheSameEvents) {
+  CmaxConfig config;
+  config.max_events = 70;
+  const CmaxEstimator cmax(config);
+  CmaxWindow ordered = BallAhead();
+  ordered.t_ref = 0.005;
+  for (int i = 0; i < 1000; ++i) {
+    ordered.rays.push_back(
+        Eigen::Vector3d(0.00001 * (i % 37), 3.0, 0.00001 * (i % 23)).normalized());
+    ordered.times.push_back(1e-5 * i);
+  }
+  CmaxWindow unordered = ordered;  // a NaN time at the end: scanned
+  unordered.rays.push_back(Eigen::Vector3d::UnitY());
+  unordered.times.push_back(std::numeric_limits<double>::quiet_NaN());
+  for (const double half_length : {std::numeric_limits<double>::infinity(), 0.002, 1e-9}) {
+    const CmaxPoints a = cmax.Prepare(ordered, half_length);
+    const CmaxPoints b = cmax.Prepare(unordered, half_length);
+    ASSERT_EQ(a.dt, b.dt) << half_length;
+    EXPECT_EQ(a.off_ball + 1, b.off_ball);
+    EXPECT_LE(a.dt.size(), 70u);
+    for (const double dt : a.dt)
+      EXPECT_LE(std::abs(dt), half_length);
+  }
+  EXPECT_EQ(cmax.Prepare(ordered, 0.002).dt.size(), 67u);  // 401 events within 2 ms: every 6th
+}
+
 TEST(Cmax, NonFiniteInputGivesNoEstimateAndNoCrash) {
   CmaxWindow window = BallAhead();
   for (int i = 0; i < 300; ++i) {
@@ -84,10 +115,51 @@ TEST(Cmax, EventsAtTheReferenceTimeDoNotDependOnTheSpin) {
                    cmax.Objective(points, Eigen::Vector3d(100.0, -50.0, 900.0)));
 }
 
+// The analytic gradient (Rodrigues' derivative through the cube map's projection and the spline
+// votes) against central differences of the objective, for events on all six faces, on both
+// map sizes the stages use, at a fast, a vanishing and a slow spin.
+TEST(Cmax, TheGradientMatchesCentralDifferences) {
+  core::Rng rng(5);
+  CmaxPoints points;
+  for (int i = 0; i < 3000; ++i) {
+    // A print of three great circles, so that the image has edges for the gradient to see.
+    const double angle = rng.Uniform(0.0, 6.283185307179586);
+    const int circle = i % 3;
+    Eigen::Vector3d p(std::cos(angle), std::sin(angle), 0.05 * rng.Normal());
+    if (circle == 1) p = Eigen::Vector3d(p.z(), p.x(), p.y());
+    if (circle == 2) p = Eigen::Vector3d(p.y(), p.z(), p.x());
+    points.surface.push_back(p.normalized());
+    points.dt.push_back(rng.Uniform(-0.005, 0.005));
+  }
+  for (const int cells : {24, 48}) {
+    CmaxConfig config;
+    config.stages = {{CmaxConfig::kAllEvents, cells}};
+    const CmaxEstimator cmax(config);
+    for (const Eigen::Vector3d& w : {Eigen::Vector3d(300.0, -200.0, 500.0),
+                                     Eigen::Vector3d(1e-7, 0.0, 0.0), Eigen::Vector3d(-40, 5, 2)}) {
+      const Eigen::Vector3d g = cmax.ObjectiveGradient(points, w);
+      Eigen::Vector3d numeric;
+      const double h = 1e-4;
+      for (int j = 0; j < 3; ++j) {
+        Eigen::Vector3d plus = w, minus = w;
+        plus[j] += h;
+        minus[j] -= h;
+        numeric[j] = (cmax.Objective(points, plus) - cmax.Objective(points, minus)) / (2.0 * h);
+      }
+      EXPECT_LT((g - numeric).norm(), 1e-3 * numeric.norm() + 1e-12)
+          << cells << " cells, w " << w.transpose() << ": " << g.transpose() << " vs "
+          << numeric.transpose();
+    }
+  }
+}
+
 TEST(Cmax, RefusesAnUnusableConfiguration) {
   CmaxConfig bad;
-  bad.cube_cells = 1;
+  bad.stages = {{CmaxConfig::kAllEvents, 1}};
   EXPECT_THROW(CmaxEstimator{bad}, std::invalid_argument);
+  CmaxConfig no_stage;
+  no_stage.stages.clear();
+  EXPECT_THROW(CmaxEstimator{no_stage}, std::invalid_argument);
   CmaxConfig no_radius;
   no_radius.ball_radius = 0.0;
   EXPECT_THROW(CmaxEstimator{no_radius}, std::invalid_argument);

@@ -3,6 +3,9 @@
 // commanded pose and the sensor models, on one core. The figure is simulated seconds per wall
 // second (issue 3 asks for >= 100x real time). Episodes are drawn from the shot datasets with a
 // fixed seed and cycled, so every run plays the same episodes.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -135,8 +138,130 @@ void BM_SpinCmaxWindow(benchmark::State& state) {
   }
   state.counters["events"] = static_cast<double>(result.events_used);
   state.counters["iterations"] = result.iterations;
+  state.counters["evaluations"] = result.evaluations;
   state.counters["error_percent"] = 100.0 * (result.w - motion.w).norm() / motion.w.norm();
 }
 BENCHMARK(BM_SpinCmaxWindow)->Unit(benchmark::kMillisecond);
+
+// CMax across spin rates: a window at the argument's rps (in rps) about an oblique axis, as long
+// as the caller makes it (2 rad at the starting spin, at least 10 ms), the logo at a random
+// orientation, from the same 10 % and 8 degree start.
+void BM_SpinCmaxRate(benchmark::State& state) {
+  const ace::perception::CameraCalibration calibration =
+      ace::sim::StraightOnGcsCamera(Eigen::Vector3d(0.0, 0.0, 0.9), 3.0, 9000.0);
+  ace::sim::BallMotion motion;
+  motion.p0 = Eigen::Vector3d(0.0, 0.0, 0.9);
+  motion.orientation0 =
+      Eigen::AngleAxisd(2.0, Eigen::Vector3d(0.6, -0.3, 0.7).normalized()).toRotationMatrix();
+  motion.w = Eigen::Vector3d(-0.5, 0.4, 0.8).normalized() * static_cast<double>(state.range(0)) *
+             2.0 * 3.141592653589793;
+  const Eigen::Vector3d start =
+      Eigen::AngleAxisd(8.0 * 3.141592653589793 / 180.0, motion.w.normalized().unitOrthogonal()) *
+      motion.w * 0.9;
+  const double duration = std::clamp(2.0 / start.norm(), 0.010, 0.040);
+  ace::sim::EventCameraRenderer renderer(calibration, ace::sim::EventCameraParams{},
+                                         ace::sim::BallAppearance{}, ace::sim::SceneLighting{}, 2);
+  std::vector<ace::spin::Event> events;
+  renderer.Render(motion, 0.0, duration, events);
+  const ace::perception::CameraModel camera(calibration);
+  ace::spin::CmaxWindow window;
+  window.camera_centre = camera.centre();
+  window.t_ref = duration / 2;
+  window.ball_centre = motion.p0;
+  for (const ace::spin::Event& e : events) {
+    window.rays.push_back(camera.Ray(Eigen::Vector2d(e.x, e.y)));
+    window.times.push_back((static_cast<double>(e.t_us) + 0.5) * 1e-6);
+  }
+  const ace::spin::CmaxEstimator cmax;
+  ace::spin::CmaxResult result;
+  for (auto _ : state) {
+    result = cmax.Estimate(window, start);
+    benchmark::DoNotOptimize(result.w.data());
+  }
+  state.counters["window_events"] = static_cast<double>(events.size());
+  state.counters["evaluations"] = result.evaluations;
+  state.counters["error_percent"] = 100.0 * (result.w - motion.w).norm() / motion.w.norm();
+}
+BENCHMARK(BM_SpinCmaxRate)->Arg(10)->Arg(50)->Arg(100)->Arg(150)->Unit(benchmark::kMillisecond);
+
+// CMax over 24 windows of random spins (10-150 rps, random axes and orientations, seeded), each as
+// long as the caller makes it, from the 10 % and 8 degree start: one iteration estimates all 24.
+// The counters give the distribution over the windows of their time (each window's median over
+// the iterations) and of their errors.
+void BM_SpinCmaxSweep(benchmark::State& state) {
+  const ace::perception::CameraCalibration calibration =
+      ace::sim::StraightOnGcsCamera(Eigen::Vector3d(0.0, 0.0, 0.9), 3.0, 9000.0);
+  const ace::perception::CameraModel camera(calibration);
+  struct Case {
+    Eigen::Vector3d w, start;
+    ace::spin::CmaxWindow window;
+  };
+  std::vector<Case> cases;
+  ace::core::Rng rng(77);
+  for (int i = 0; i < 24; ++i) {
+    ace::sim::BallMotion motion;
+    motion.p0 = Eigen::Vector3d(0.0, 0.0, 0.9);
+    const Eigen::Vector3d axis(rng.Normal(), rng.Normal(), rng.Normal());
+    motion.w = axis.normalized() * rng.Uniform(10.0, 150.0) * 2.0 * 3.141592653589793;
+    const Eigen::Vector3d tilt(rng.Normal(), rng.Normal(), rng.Normal());
+    motion.orientation0 = Eigen::AngleAxisd(rng.Uniform(0.0, 6.283185307179586), tilt.normalized())
+                              .toRotationMatrix();
+    Case c;
+    c.w = motion.w;
+    c.start =
+        Eigen::AngleAxisd(8.0 * 3.141592653589793 / 180.0, motion.w.normalized().unitOrthogonal()) *
+        motion.w * (i % 2 ? 1.1 : 0.9);
+    const double duration = std::clamp(2.0 / c.start.norm(), 0.010, 0.040);
+    ace::sim::EventCameraRenderer renderer(calibration, ace::sim::EventCameraParams{},
+                                           ace::sim::BallAppearance{}, ace::sim::SceneLighting{},
+                                           static_cast<std::uint64_t>(1000 + i));
+    std::vector<ace::spin::Event> events;
+    renderer.Render(motion, 0.0, duration, events);
+    c.window.camera_centre = camera.centre();
+    c.window.t_ref = duration / 2;
+    c.window.ball_centre = motion.Position(c.window.t_ref);
+    c.window.ball_velocity = motion.v;
+    for (const ace::spin::Event& e : events) {
+      c.window.rays.push_back(camera.Ray(Eigen::Vector2d(e.x, e.y)));
+      c.window.times.push_back((static_cast<double>(e.t_us) + 0.5) * 1e-6);
+    }
+    cases.push_back(std::move(c));
+  }
+  const ace::spin::CmaxEstimator cmax;
+  std::vector<std::vector<double>> times(cases.size());
+  std::vector<double> magnitude(cases.size()), axis(cases.size()), chi2(cases.size());
+  for (auto _ : state) {
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+      const auto start = std::chrono::steady_clock::now();
+      const ace::spin::CmaxResult r = cmax.Estimate(cases[i].window, cases[i].start);
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count();
+      times[i].push_back(ms);
+      magnitude[i] = 100.0 * std::abs(r.w.norm() - cases[i].w.norm()) / cases[i].w.norm();
+      const Eigen::Vector3d e = r.w - cases[i].w;
+      chi2[i] = r.status == ace::spin::CmaxStatus::kOk ? e.dot(r.covariance.inverse() * e) : 1e9;
+      axis[i] = std::acos(std::clamp(r.w.normalized().dot(cases[i].w.normalized()), -1.0, 1.0)) *
+                180.0 / 3.141592653589793;
+    }
+  }
+  const auto quantile = [](std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
+  };
+  std::vector<double> milliseconds;  // each window's median over the iterations
+  for (const std::vector<double>& t : times)
+    milliseconds.push_back(quantile(t, 0.5));
+  state.counters["window_ms_median"] = quantile(milliseconds, 0.5);
+  state.counters["window_ms_p90"] = quantile(milliseconds, 0.9);
+  state.counters["window_ms_max"] = quantile(milliseconds, 1.0);
+  state.counters["magnitude_percent_median"] = quantile(magnitude, 0.5);
+  state.counters["magnitude_percent_max"] = quantile(magnitude, 1.0);
+  state.counters["axis_deg_median"] = quantile(axis, 0.5);
+  state.counters["axis_deg_max"] = quantile(axis, 1.0);
+  // e' S^-1 e: chi-square(3)'s median is 2.37 when the covariance is right.
+  state.counters["chi2_median"] = quantile(chi2, 0.5);
+}
+BENCHMARK(BM_SpinCmaxSweep)->Unit(benchmark::kMillisecond);
 
 }  // namespace
