@@ -1,11 +1,13 @@
 // The spin module's per-window paths allocate nothing after set-up: the decoder, the time
-// surface and the fusion run on the pipeline's threads, the gaze control and its link on the
-// gcs thread.
+// surface, the fusion and handing windows to the CMax worker run on the pipeline's threads, the
+// gaze control and its link on the gcs thread.
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "ace/core/clock.hpp"
+#include "ace/spin/cmax_worker.hpp"
 #include "ace/spin/evt3.hpp"
 #include "ace/spin/gaze.hpp"
 #include "ace/spin/gcs_link.hpp"
@@ -89,6 +91,42 @@ TEST(SpinPaths, GazeControlAndItsLinkDoNotAllocate) {
   EXPECT_EQ(test::AllocationCount() - before, 0u);
   EXPECT_EQ(received, 40);
   EXPECT_GT(controller.counters().commands, controller.counters().home);
+}
+
+// The spin thread's side of the CMax worker: filling a view's job in place and submitting it,
+// and polling for estimates. (The worker is not started: its CMax allocates its workspace.)
+TEST(SpinPaths, HandingWindowsToTheCmaxWorkerDoesNotAllocate) {
+  const core::MonotonicClock clock;
+  CmaxWorker worker(CmaxConfig{}, clock);
+  CmaxWindow window;
+  for (int i = 0; i < 5000; ++i) {
+    window.rays.push_back(Eigen::Vector3d(0.001 * (i % 50), 1.0, 0.001 * (i / 50)).normalized());
+    window.times.push_back(1e-6 * i);
+  }
+  const auto submit = [&](std::size_t view, int k) {
+    CmaxJob* job = worker.Job(view);
+    job->window.rays.assign(window.rays.begin(), window.rays.end() - k);  // reuses the capacity
+    job->window.times.assign(window.times.begin(), window.times.end() - k);
+    job->window.t_ref = 0.0025;
+    job->window_end_ns = k;
+    job->initial_w = Eigen::Vector3d(0.0, 0.0, 600.0);
+    worker.Submit(view);
+  };
+  for (std::size_t view = 0; view < kMaxCmaxViews; ++view) {
+    for (int k = 0; k < 3; ++k)
+      submit(view, 0);  // every slot the writer can hold grows to the largest window
+  }
+  CmaxEstimate estimates[4];
+  const std::uint64_t before = test::AllocationCount();
+  for (int k = 0; k < 20; ++k) {
+    for (std::size_t view = 0; view < kMaxCmaxViews; ++view)
+      submit(view, k);
+  }
+  const std::size_t polled = worker.Poll(estimates, 4);
+  const std::uint64_t after = test::AllocationCount();
+  EXPECT_EQ(polled, 0u);
+  EXPECT_EQ(worker.counters().submitted, 3u * 23u);
+  EXPECT_EQ(after, before);
 }
 
 }  // namespace
