@@ -325,6 +325,8 @@ const char* ToString(CmaxStatus status) {
       return "no_curvature";
     case CmaxStatus::kBadStart:
       return "bad_start";
+    case CmaxStatus::kNoContrast:
+      return "no_contrast";
   }
   return "unknown";
 }
@@ -335,11 +337,11 @@ CmaxEstimator::CmaxEstimator(CmaxConfig config) : config_(std::move(config)) {
     stages_ok = stages_ok && stage.cells >= 2 && stage.rotation > 0.0;
   if (!(config_.ball_radius > 0.0) || !stages_ok || config_.max_events == 0 ||
       config_.min_events == 0 || config_.max_iterations < 1 || !(config_.step_tolerance > 0.0) ||
-      !(config_.temperature > 0.0)) {
+      !(config_.min_contrast_gain >= 0.0) || !(config_.temperature > 0.0)) {
     throw std::invalid_argument(
         "CMax: expected a positive ball radius, at least one stage (each with cells >= 2 and a "
         "positive rotation), positive event bounds, max_iterations >= 1, a positive step "
-        "tolerance and a positive temperature");
+        "tolerance, a contrast gain >= 0 and a positive temperature");
   }
 }
 
@@ -497,6 +499,11 @@ CmaxResult CmaxEstimator::Estimate(const CmaxWindow& window,
   image.SetCells(last.cells);
   result.initial_objective = image.Energy(points, initial_w, nullptr);
   result.objective = image.Energy(points, w, nullptr);
+  result.still_objective = image.Energy(points, Eigen::Vector3d::Zero(), nullptr);
+  if (!(result.objective >= config_.min_contrast_gain * result.still_objective)) {
+    result.status = CmaxStatus::kNoContrast;
+    return result;
+  }
 
   // The curvature of -log(objective) at the maximum: the last stage's Hessian from differences of
   // the gradient, taken a step or less from the maximum. The spline votes make the gradient

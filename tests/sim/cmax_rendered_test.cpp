@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "ace/core/random.hpp"
 #include "ace/sim/event_camera.hpp"
@@ -27,7 +28,9 @@ struct Case {
 };
 
 // A window of `duration` seconds of a ball at the camera's target, random orientation.
-Case RenderCase(const Eigen::Vector3d& w, double duration, std::uint64_t seed) {
+Case RenderCase(const Eigen::Vector3d& w, double duration, std::uint64_t seed,
+                const BallAppearance& appearance = BallAppearance{},
+                const Eigen::Vector3d& velocity = Eigen::Vector3d::Zero()) {
   core::Rng rng(seed);
   Case c;
   c.motion.p0 = Eigen::Vector3d(0.0, 0.0, 0.9);
@@ -36,9 +39,9 @@ Case RenderCase(const Eigen::Vector3d& w, double duration, std::uint64_t seed) {
       Eigen::AngleAxisd(rng.Uniform(0.0, 2.0 * std::numbers::pi), a.normalized())
           .toRotationMatrix();
   c.motion.w = w;
+  c.motion.v = velocity;
   const perception::CameraCalibration calibration = GcsCamera();
-  EventCameraRenderer renderer(calibration, EventCameraParams{}, BallAppearance{}, SceneLighting{},
-                               seed);
+  EventCameraRenderer renderer(calibration, EventCameraParams{}, appearance, SceneLighting{}, seed);
   std::vector<spin::Event> events;
   renderer.Render(c.motion, 0.0, duration, events);
   const perception::CameraModel camera(calibration);
@@ -98,6 +101,28 @@ TEST(CmaxRendered, ASmallWindowConvergesInEveryBuild) {
   EXPECT_LT(AxisErrorDeg(r.w, w), 3.0);
 }
 
+// Issue 5's bad input, the print hidden (here: no print at all). At rest only the sensor's noise
+// makes events: too few. Moving across the view at 2 m/s (far more than the gaze control leaves)
+// the outline makes tens of thousands, and CMax would find a "spin" for them with a covariance
+// as small as a real one's (3 rad/s): the contrast check refuses it, since the outline is
+// sharpest unwarped.
+TEST(CmaxRendered, AHiddenPrintGivesNoEstimate) {
+  BallAppearance blank;
+  blank.print_albedo = blank.ball_albedo;
+  const spin::CmaxEstimator cmax;
+  for (const double rps : {30.0, 120.0}) {
+    const Eigen::Vector3d w = Eigen::Vector3d(0.3, -0.5, 0.8).normalized() * rps * kRps;
+    const Eigen::Vector3d start = PerturbedStart(w, true);
+    const Case still = RenderCase(w, WindowFor(start), 700, blank);
+    EXPECT_EQ(cmax.Estimate(still.window, start).status, spin::CmaxStatus::kTooFewEvents);
+    const Case moving = RenderCase(w, WindowFor(start), 700, blank, Eigen::Vector3d(2.0, 0.0, 0.0));
+    const spin::CmaxResult r = cmax.Estimate(moving.window, start);
+    EXPECT_EQ(r.status, spin::CmaxStatus::kNoContrast) << rps << " rps";
+    EXPECT_GT(moving.window.rays.size(), 10000u);
+    EXPECT_LT(r.objective, 2.0 * r.still_objective);
+  }
+}
+
 // Issue 5's bar: median errors <= 2 % in magnitude and <= 3 degrees in axis over 10-150 rps
 // about random axes, on windows of the default GCS camera (10 ms from 32 rps up).
 TEST(CmaxRendered, RecoversTheSpinFrom10To150RpsFromAFastEstimatesError) {
@@ -121,6 +146,7 @@ TEST(CmaxRendered, RecoversTheSpinFrom10To150RpsFromAFastEstimatesError) {
     EXPECT_LT(magnitude, 5.0) << rates[i] << " rps";
     EXPECT_LT(axis_error, 5.0) << rates[i] << " rps";
     EXPECT_GT(r.objective, r.initial_objective);
+    EXPECT_GT(r.objective, 3.0 * r.still_objective);  // the contrast bar is 2
     magnitude_errors.push_back(magnitude);
     axis_errors.push_back(axis_error);
   }

@@ -43,6 +43,10 @@ struct CmaxConfig {
   // cells; each later one takes more rotation, and so more precision, on 0.83 mm cells. Sized on 46
   // rendered windows (docs/spin.md).
   std::vector<CmaxStage> stages = {{0.8, 24, 1000}, {2.0, 48, 1500}, {3.0, 48, 0}};
+  // The estimate must sharpen the image: objective(w) >= min_contrast_gain x objective(0). On
+  // rendered windows the gain was 4 to 11 with the print in view, under 1 with it hidden (the
+  // ball's moving outline is sharpest unwarped).
+  double min_contrast_gain = 2.0;
   // The Laplace approximation's scale: covariance = temperature x inverse curvature of
   // -log(objective) per event (calibrated on rendered windows, docs/spin.md).
   double temperature = 1.8;
@@ -66,6 +70,7 @@ enum class CmaxStatus : std::uint8_t {
   kTooFewEvents,  // fewer than min_events rays hit the ball
   kNoCurvature,   // the objective is flat or not a maximum there: no usable covariance
   kBadStart,      // the initial w is not finite
+  kNoContrast,    // warping by w sharpens the image too little: no print in view (docs/spin.md)
 };
 const char* ToString(CmaxStatus status);
 
@@ -75,6 +80,7 @@ struct CmaxResult {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Identity() * 1e6;
   double objective = 0.0;          // at w
   double initial_objective = 0.0;  // at the initial w
+  double still_objective = 0.0;    // at w = 0: the events unwarped
   int iterations = 0;              // the solver's, over all stages
   int evaluations = 0;             // of the objective, with or without its gradient
   std::size_t events_used = 0;
