@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -62,10 +63,15 @@ class WarpedEventImage {
     const std::size_t n = points.surface.size();
     if (gradient) gradient->setZero();
     if (n == 0) return 0.0;
+    // A non-finite w would give non-finite cells, and a cast of NaN to an index is undefined.
+    const double omega = w.norm();
+    if (!std::isfinite(omega)) {
+      if (gradient) gradient->setConstant(std::numeric_limits<double>::quiet_NaN());
+      return std::numeric_limits<double>::quiet_NaN();
+    }
     if (gradient && votes_.size() < n) votes_.resize(n);
     double* image = image_.data();
     std::fill(image, image + 6 * face_, 0.0);
-    const double omega = w.norm();
     const Eigen::Vector3d u = omega > 0.0 ? Eigen::Vector3d(w / omega) : Eigen::Vector3d::UnitX();
     const double half_cells = 0.5 * cells_;
     for (std::size_t k = 0; k < n; ++k) {
@@ -239,8 +245,10 @@ bool DifferenceHessian(NegativeLogEnergy& f, const Eigen::Vector3d& w, const Eig
 
 struct NewtonResult {
   int iterations = 0;
+  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();  // at the final w
   bool has_hessian = false;
-  Eigen::Matrix3d hessian;  // the last one from differences (a step or less from the minimum)
+  Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();    // the last one from differences,
+  Eigen::Vector3d hessian_w = Eigen::Vector3d::Zero();  // taken here
 };
 
 // Minimises f from w: Newton steps in a trust region, halved until f decreases. The Hessian
@@ -257,6 +265,7 @@ NewtonResult MinimiseNewton(NegativeLogEnergy& f, Eigen::Vector3d& w, double sca
   double cost = 0.0;
   Eigen::Vector3d g;
   if (!f.Evaluate(w, cost, &g)) return result;
+  result.gradient = g;
   double radius = scale;
   Eigen::Matrix3d hessian;
   bool hessian_current = false;
@@ -265,6 +274,7 @@ NewtonResult MinimiseNewton(NegativeLogEnergy& f, Eigen::Vector3d& w, double sca
     if (!hessian_current) {
       if (!DifferenceHessian(f, w, g, 0.1 * scale, false, hessian)) break;
       result.hessian = hessian;
+      result.hessian_w = w;
       result.has_hessian = true;
     }
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(hessian);
@@ -285,7 +295,7 @@ NewtonResult MinimiseNewton(NegativeLogEnergy& f, Eigen::Vector3d& w, double sca
         halved = true;
       }
     }
-    if (!accepted) break;  // no decrease within 1/64 of the step: at the minimum
+    if (!accepted) break;  // no decrease down to 1/32 of the step: at the minimum
     // The trust region grows when the quadratic model predicted the decrease of a step to its
     // edge well, and shrinks to a step that had to be halved.
     const Eigen::Vector3d curved = v * (lambda.cwiseProduct(v.transpose() * step));
@@ -302,6 +312,7 @@ NewtonResult MinimiseNewton(NegativeLogEnergy& f, Eigen::Vector3d& w, double sca
     cost = new_cost;
     const Eigen::Vector3d y = new_g - g;
     g = new_g;
+    result.gradient = g;
     if (step.norm() <= tolerance * scale) break;
     // BFGS keeps the Hessian after a step that did not need halving where the curvature along
     // it is positive; otherwise it is differenced again.
@@ -336,11 +347,13 @@ CmaxEstimator::CmaxEstimator(CmaxConfig config) : config_(std::move(config)) {
   for (const CmaxStage& stage : config_.stages)
     stages_ok = stages_ok && stage.cells >= 2 && stage.rotation > 0.0;
   if (!(config_.ball_radius > 0.0) || !stages_ok || config_.max_events == 0 ||
-      config_.min_events == 0 || config_.max_iterations < 1 || !(config_.step_tolerance > 0.0) ||
+      config_.min_events == 0 || config_.min_events > config_.max_events ||
+      config_.max_iterations < 1 || !(config_.step_tolerance > 0.0) ||
       !(config_.min_contrast_gain >= 0.0) || !(config_.temperature > 0.0)) {
     throw std::invalid_argument(
         "CMax: expected a positive ball radius, at least one stage (each with cells >= 2 and a "
-        "positive rotation), positive event bounds, max_iterations >= 1, a positive step "
+        "positive rotation), positive event bounds with min_events <= max_events, max_iterations "
+        ">= 1, a positive step "
         "tolerance, a contrast gain >= 0 and a positive temperature");
   }
 }
@@ -395,7 +408,7 @@ CmaxPoints CmaxEstimator::Sample(const CmaxWindow& window, double half_length,
     if (!time_ordered && (!in_stage(k) || seen++ % stride != 0)) continue;
     const double dt = window.times[k] - window.t_ref;
     const Eigen::Vector3d centre = window.ball_centre + window.ball_velocity * dt;
-    const Eigen::Vector3d& d = window.rays[k];
+    const Eigen::Vector3d d = window.rays[k].normalized();  // a zero ray stays zero and misses
     if (!d.allFinite() || !centre.allFinite()) {
       ++points.off_ball;
       continue;
@@ -414,7 +427,22 @@ CmaxPoints CmaxEstimator::Sample(const CmaxWindow& window, double half_length,
   return points;
 }
 
+namespace {
+
+// Points as Prepare makes them: as many times as surface points, unit vectors, finite times.
+bool UsablePoints(const CmaxPoints& points) {
+  if (points.dt.size() != points.surface.size()) return false;
+  for (std::size_t k = 0; k < points.surface.size(); ++k) {
+    if (!std::isfinite(points.dt[k]) || !(std::abs(points.surface[k].norm() - 1.0) < 1e-6))
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 double CmaxEstimator::Objective(const CmaxPoints& points, const Eigen::Vector3d& w) const {
+  if (!UsablePoints(points)) return std::numeric_limits<double>::quiet_NaN();
   WarpedEventImage image(config_.stages.back().cells, 0);
   image.SetCells(config_.stages.back().cells);
   return image.Energy(points, w, nullptr);
@@ -422,6 +450,8 @@ double CmaxEstimator::Objective(const CmaxPoints& points, const Eigen::Vector3d&
 
 Eigen::Vector3d CmaxEstimator::ObjectiveGradient(const CmaxPoints& points,
                                                  const Eigen::Vector3d& w) const {
+  if (!UsablePoints(points))
+    return Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
   WarpedEventImage image(config_.stages.back().cells, points.surface.size());
   image.SetCells(config_.stages.back().cells);
   Eigen::Vector3d gradient;
@@ -433,19 +463,20 @@ CmaxResult CmaxEstimator::Estimate(const CmaxWindow& window,
                                    const Eigen::Vector3d& initial_w) const {
   CmaxResult result;
   result.w = initial_w;
-  if (!initial_w.allFinite()) {
+  if (!std::isfinite(initial_w.norm())) {  // also one whose norm overflows
     result.status = CmaxStatus::kBadStart;
     return result;
   }
   const bool time_ordered = TimeOrdered(window);
+  const std::size_t n = std::min(window.rays.size(), window.times.size());
   double span = 0.0;  // the window's half-length
-  if (time_ordered && !window.times.empty()) {
-    span = std::max(std::abs(window.times.front() - window.t_ref),
-                    std::abs(window.times[std::min(window.rays.size(), window.times.size()) - 1] -
-                             window.t_ref));
+  if (time_ordered && n > 0) {
+    span = std::max(std::abs(window.times[0] - window.t_ref),
+                    std::abs(window.times[n - 1] - window.t_ref));
   } else {
-    for (const double t : window.times)
-      if (std::isfinite(t)) span = std::max(span, std::abs(t - window.t_ref));
+    for (std::size_t k = 0; k < n; ++k)
+      if (std::isfinite(window.times[k]))
+        span = std::max(span, std::abs(window.times[k] - window.t_ref));
   }
 
   int max_cells = 2;
@@ -500,22 +531,27 @@ CmaxResult CmaxEstimator::Estimate(const CmaxWindow& window,
   result.initial_objective = image.Energy(points, initial_w, nullptr);
   result.objective = image.Energy(points, w, nullptr);
   result.still_objective = image.Energy(points, Eigen::Vector3d::Zero(), nullptr);
+  result.evaluations += 3;
   if (!(result.objective >= config_.min_contrast_gain * result.still_objective)) {
     result.status = CmaxStatus::kNoContrast;
     return result;
   }
 
-  // The curvature of -log(objective) at the maximum: the last stage's Hessian from differences of
-  // the gradient, taken a step or less from the maximum. The spline votes make the gradient
-  // continuous but not smooth, so if that one is not positive definite (a flat direction whose
-  // kinks the small step straddled), central differences with wider steps (the curvature of the
-  // peak at a coarser scale) are tried.
+  // The curvature of -log(objective) at the maximum, from differences of the gradient: the last
+  // stage's Hessian, differenced again here if the stage moved more than a tenth of a cell's
+  // worth since (BFGS carried it on). The spline votes make the gradient continuous but not
+  // smooth, so if that one is not positive definite (a flat direction whose kinks the small step
+  // straddled), central differences with wider steps (the curvature of the peak at a coarser
+  // scale) are tried.
   const auto positive_definite = [](const Eigen::Matrix3d& m) {
     return Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(m).eigenvalues().minCoeff() > 0.0;
   };
-  Eigen::Matrix3d hessian = newton.hessian;
-  bool positive = newton.has_hessian && positive_definite(hessian);
   NegativeLogEnergy objective(points, last.cells, image);
+  Eigen::Matrix3d hessian = newton.hessian;
+  bool have = newton.has_hessian;
+  if (have && (w - newton.hessian_w).norm() > 0.1 * scale(last))
+    have = DifferenceHessian(objective, w, newton.gradient, 0.1 * scale(last), false, hessian);
+  bool positive = have && positive_definite(hessian);
   for (const double h : {0.4, 1.6}) {
     if (positive ||
         !DifferenceHessian(objective, w, Eigen::Vector3d::Zero(), h * scale(last), true, hessian))

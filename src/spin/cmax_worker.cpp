@@ -33,8 +33,8 @@ bool CmaxWorker::Submit(std::size_t view) {
     return false;
   }
   jobs_[view].Back().view = static_cast<std::uint8_t>(view);
-  jobs_[view].Publish();
   submitted_.fetch_add(1, std::memory_order_relaxed);
+  if (jobs_[view].Publish()) superseded_.fetch_add(1, std::memory_order_relaxed);
   generation_.fetch_add(1, std::memory_order_release);
   generation_.notify_one();
   return true;
@@ -50,18 +50,12 @@ std::size_t CmaxWorker::Poll(CmaxEstimate* out, std::size_t capacity) {
 CmaxWorkerCounters CmaxWorker::counters() const {
   CmaxWorkerCounters c;
   c.submitted = submitted_.load(std::memory_order_relaxed);
-  c.estimated = estimated_.load(std::memory_order_relaxed);
+  c.superseded = superseded_.load(std::memory_order_relaxed);
+  c.estimated = estimated_.load(std::memory_order_acquire);
   c.no_estimate = no_estimate_.load(std::memory_order_relaxed);
   c.results_dropped = results_dropped_.load(std::memory_order_relaxed);
   c.refused = refused_.load(std::memory_order_relaxed);
   return c;
-}
-
-std::uint64_t CmaxWorker::superseded() const {
-  // Every submitted window is either taken (estimated), still waiting (at most one per view) or
-  // superseded. Read while the worker runs, this may count a waiting window as superseded.
-  const CmaxWorkerCounters c = counters();
-  return c.submitted > c.estimated ? c.submitted - c.estimated : 0;
 }
 
 void CmaxWorker::Run() {
@@ -80,10 +74,11 @@ void CmaxWorker::Run() {
       estimate.started_ns = clock_.NowNs();
       estimate.result = estimator_.Estimate(job.window, job.initial_w);
       estimate.finished_ns = clock_.NowNs();
-      estimated_.fetch_add(1, std::memory_order_relaxed);
       if (estimate.result.status != CmaxStatus::kOk)
         no_estimate_.fetch_add(1, std::memory_order_relaxed);
       if (!results_.TryPush(estimate)) results_dropped_.fetch_add(1, std::memory_order_relaxed);
+      // Last, so that a reader who sees the count also sees the estimate queued (or dropped).
+      estimated_.fetch_add(1, std::memory_order_release);
       if (stop_.load(std::memory_order_acquire)) return;
     }
     // Sleep until a Submit (or the destructor) bumps the generation past what was seen before

@@ -75,6 +75,18 @@ TEST(Mailbox, TheReaderGetsTheNewestValueOnce) {
   EXPECT_EQ(mailbox.Front(), 2);  // kept until something newer is published
 }
 
+TEST(Mailbox, PublishingTellsWhetherItReplacedAnUntakenValue) {
+  Mailbox<int> mailbox(0);
+  mailbox.Back() = 1;
+  EXPECT_FALSE(mailbox.Publish());
+  mailbox.Back() = 2;
+  EXPECT_TRUE(mailbox.Publish());  // 1 was never taken
+  EXPECT_TRUE(mailbox.Take());
+  EXPECT_EQ(mailbox.Front(), 2);
+  mailbox.Back() = 3;
+  EXPECT_FALSE(mailbox.Publish());
+}
+
 // A value whose every word must agree: a torn copy (half old, half new) breaks the invariant.
 struct Segment {
   std::uint64_t sequence = 0;

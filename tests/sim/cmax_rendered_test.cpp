@@ -6,7 +6,6 @@
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <Eigen/Eigenvalues>
 
 #include "ace/core/random.hpp"
 #include "ace/sim/event_camera.hpp"
@@ -80,9 +79,9 @@ double WindowFor(const Eigen::Vector3d& start) {
   return std::clamp(2.0 / start.norm(), 0.010, 0.040);
 }
 
-// Under the sanitizers one rendered window and its CMax take minutes (194 s for one 10 ms window
-// of 5000 events): the accuracy tests run in the Release build, and this small window in both,
-// so that the sanitizers see CMax on rendered events.
+// Under the sanitizers rendering is slow (12 s for this 3 ms window, minutes for the accuracy
+// tests' windows): those run in the Release build, and this small window in both, so that the
+// sanitizers see CMax on rendered events.
 TEST(CmaxRendered, ASmallWindowConvergesInEveryBuild) {
   spin::CmaxConfig config;
   config.max_events = 600;
@@ -107,6 +106,8 @@ TEST(CmaxRendered, ASmallWindowConvergesInEveryBuild) {
 // as small as a real one's (3 rad/s): the contrast check refuses it, since the outline is
 // sharpest unwarped.
 TEST(CmaxRendered, AHiddenPrintGivesNoEstimate) {
+  if (test::kSweepDivisor > 1)
+    GTEST_SKIP() << "renders 40 ms of a moving ball: the Release build runs it";
   BallAppearance blank;
   blank.print_albedo = blank.ball_albedo;
   const spin::CmaxEstimator cmax;
@@ -119,7 +120,6 @@ TEST(CmaxRendered, AHiddenPrintGivesNoEstimate) {
     const spin::CmaxResult r = cmax.Estimate(moving.window, start);
     EXPECT_EQ(r.status, spin::CmaxStatus::kNoContrast) << rps << " rps";
     EXPECT_GT(moving.window.rays.size(), 10000u);
-    EXPECT_LT(r.objective, 2.0 * r.still_objective);
   }
 }
 

@@ -64,6 +64,7 @@ TEST(Cmax, TooFewEventsGiveNoEstimate) {
 TEST(Cmax, OrderedAndUnorderedWindowsSampleTheSameEvents) {
   CmaxConfig config;
   config.max_events = 70;
+  config.min_events = 10;
   const CmaxEstimator cmax(config);
   CmaxWindow ordered = BallAhead();
   ordered.t_ref = 0.005;
@@ -101,6 +102,27 @@ TEST(Cmax, NonFiniteInputGivesNoEstimateAndNoCrash) {
     t = 0.001;
   r = cmax.Estimate(window, Eigen::Vector3d(std::numeric_limits<double>::infinity(), 0.0, 0.0));
   EXPECT_EQ(r.status, CmaxStatus::kBadStart);
+  r = cmax.Estimate(window, Eigen::Vector3d(1e200, 1e200, 0.0));  // its norm overflows
+  EXPECT_EQ(r.status, CmaxStatus::kBadStart);
+  // The objective of a non-finite spin, or of points not as Prepare makes them, is NaN (no vote
+  // is cast at an undefined cell).
+  const CmaxPoints points = cmax.Prepare(window);
+  ASSERT_FALSE(points.surface.empty());
+  EXPECT_TRUE(std::isnan(
+      cmax.Objective(points, Eigen::Vector3d(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0))));
+  EXPECT_TRUE(cmax.ObjectiveGradient(
+                      points, Eigen::Vector3d(0.0, std::numeric_limits<double>::infinity(), 0.0))
+                  .hasNaN());
+  CmaxPoints zero = points;
+  zero.surface[0].setZero();
+  EXPECT_TRUE(std::isnan(cmax.Objective(zero, Eigen::Vector3d(0.0, 0.0, 300.0))));
+  // Rays and times of different lengths: only the common part counts.
+  window.times.resize(3);
+  EXPECT_EQ(cmax.Estimate(window, Eigen::Vector3d(0.0, 0.0, 300.0)).status,
+            CmaxStatus::kTooFewEvents);
+  window.rays.clear();
+  EXPECT_EQ(cmax.Estimate(window, Eigen::Vector3d(0.0, 0.0, 300.0)).status,
+            CmaxStatus::kTooFewEvents);
 }
 
 TEST(Cmax, EventsAtTheReferenceTimeDoNotDependOnTheSpin) {
@@ -160,6 +182,9 @@ TEST(Cmax, RefusesAnUnusableConfiguration) {
   CmaxConfig no_stage;
   no_stage.stages.clear();
   EXPECT_THROW(CmaxEstimator{no_stage}, std::invalid_argument);
+  CmaxConfig never_enough;  // every estimate would be too_few_events
+  never_enough.min_events = never_enough.max_events + 1;
+  EXPECT_THROW(CmaxEstimator{never_enough}, std::invalid_argument);
   CmaxConfig no_radius;
   no_radius.ball_radius = 0.0;
   EXPECT_THROW(CmaxEstimator{no_radius}, std::invalid_argument);

@@ -1,6 +1,7 @@
 #include "ace/spin/cmax_worker.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -83,7 +84,7 @@ TEST(CmaxWorker, AnEstimateIsTheEstimatorsOwnBitForBit) {
   // And the synthetic print gives the spin back from 8 % off.
   EXPECT_LT((direct.w - kSpin).norm() / kSpin.norm(), 0.005);
   EXPECT_EQ(worker.counters().estimated, 1u);
-  EXPECT_EQ(worker.superseded(), 0u);
+  EXPECT_EQ(worker.counters().superseded, 0u);
 }
 
 TEST(CmaxWorker, ANewerWindowSupersedesOneStillWaiting) {
@@ -104,7 +105,7 @@ TEST(CmaxWorker, ANewerWindowSupersedesOneStillWaiting) {
   EXPECT_EQ(estimates[0].window_end_ns, 2);  // the newer window
   EXPECT_LT((estimates[0].result.w - other).norm() / other.norm(), 0.005);
   EXPECT_EQ(worker.counters().submitted, 2u);
-  EXPECT_EQ(worker.superseded(), 1u);
+  EXPECT_EQ(worker.counters().superseded, 1u);
 }
 
 TEST(CmaxWorker, AFullResultsQueueDropsAndCounts) {
@@ -118,11 +119,11 @@ TEST(CmaxWorker, AFullResultsQueueDropsAndCounts) {
     worker.Submit(view);
   }
   worker.Start();
-  ASSERT_TRUE(WaitFor([&] { return worker.counters().estimated == 3; }));
-  CmaxEstimate estimates[3];
-  EXPECT_EQ(worker.Poll(estimates, 3), 1u);
+  ASSERT_TRUE(WaitFor([&] { return worker.counters().estimated == kMaxCmaxViews; }));
+  CmaxEstimate estimates[kMaxCmaxViews];
+  EXPECT_EQ(worker.Poll(estimates, kMaxCmaxViews), 1u);
   EXPECT_EQ(estimates[0].view, 0);  // views are taken in order
-  EXPECT_EQ(worker.counters().results_dropped, 2u);
+  EXPECT_EQ(worker.counters().results_dropped, kMaxCmaxViews - 1);
 }
 
 TEST(CmaxWorker, AViewOutOfRangeIsRefusedAndAnEmptyWindowGivesNoEstimate) {
@@ -145,11 +146,11 @@ TEST(CmaxWorker, AViewOutOfRangeIsRefusedAndAnEmptyWindowGivesNoEstimate) {
 TEST(CmaxWorker, TheDestructorStopsAWorkerThatNeverStartedOrIsIdle) {
   const core::MonotonicClock clock;
   { CmaxWorker never_started(CmaxConfig{}, clock); }
-  bool set_up = false;
+  std::atomic<bool> set_up{false};
   {
-    CmaxWorker idle(CmaxConfig{}, clock, 4, [&] { set_up = true; });
+    CmaxWorker idle(CmaxConfig{}, clock, 4, [&] { set_up.store(true); });
     idle.Start();
-    ASSERT_TRUE(WaitFor([&] { return set_up; }));
+    ASSERT_TRUE(WaitFor([&] { return set_up.load(); }));
   }
   SUCCEED();
 }

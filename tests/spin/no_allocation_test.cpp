@@ -114,7 +114,7 @@ TEST(SpinPaths, HandingWindowsToTheCmaxWorkerDoesNotAllocate) {
   };
   for (std::size_t view = 0; view < kMaxCmaxViews; ++view) {
     for (int k = 0; k < 3; ++k)
-      submit(view, 0);  // every slot the writer can hold grows to the largest window
+      submit(view, 0);  // both slots the writer cycles through (the worker takes none) grow
   }
   CmaxEstimate estimates[4];
   const std::uint64_t before = test::AllocationCount();
@@ -125,7 +125,7 @@ TEST(SpinPaths, HandingWindowsToTheCmaxWorkerDoesNotAllocate) {
   const std::size_t polled = worker.Poll(estimates, 4);
   const std::uint64_t after = test::AllocationCount();
   EXPECT_EQ(polled, 0u);
-  EXPECT_EQ(worker.counters().submitted, 3u * 23u);
+  EXPECT_EQ(worker.counters().submitted, kMaxCmaxViews * 23u);
   EXPECT_EQ(after, before);
 }
 

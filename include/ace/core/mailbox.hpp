@@ -21,9 +21,12 @@ class Mailbox {
   Mailbox& operator=(const Mailbox&) = delete;
 
   // Writer side: the writer fills Back() in place (no copy of a large T), then Publish()es it.
+  // Publish() returns true if it replaced a value the reader had not taken.
   T& Back() { return slots_[back_]; }
-  void Publish() {
-    back_ = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel) & kIndexMask;
+  bool Publish() {
+    const std::uint8_t old = middle_.exchange(back_ | kFresh, std::memory_order_acq_rel);
+    back_ = old & kIndexMask;
+    return (old & kFresh) != 0;
   }
   void Write(const T& value) {
     Back() = value;

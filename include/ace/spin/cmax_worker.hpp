@@ -47,7 +47,10 @@ struct CmaxEstimate {
 
 struct CmaxWorkerCounters {
   std::uint64_t submitted = 0;
-  std::uint64_t estimated = 0;        // windows the worker took and estimated
+  // Replaced by their view's next window before the worker took them.
+  std::uint64_t superseded = 0;
+  // Windows the worker took and estimated (their results queued or dropped).
+  std::uint64_t estimated = 0;
   std::uint64_t no_estimate = 0;      // of those, the ones without a usable result (status not ok)
   std::uint64_t results_dropped = 0;  // the results queue was full
   std::uint64_t refused = 0;          // a view out of range
@@ -75,10 +78,8 @@ class CmaxWorker {
   // The estimates finished since the last call, oldest first, into `out` (at most its size).
   std::size_t Poll(CmaxEstimate* out, std::size_t capacity);
 
-  // Counters, from any thread (relaxed reads: for diagnostics).
+  // Counters, from any thread.
   CmaxWorkerCounters counters() const;
-  // Windows submitted and replaced by a newer one of their view before the worker took them.
-  std::uint64_t superseded() const;
 
  private:
   void Run();
@@ -91,8 +92,8 @@ class CmaxWorker {
   // Bumped by every Submit; the worker sleeps on it (atomic wait: no lock on either side).
   std::atomic<std::uint32_t> generation_{0};
   std::atomic<bool> stop_{false};
-  std::atomic<std::uint64_t> submitted_{0}, estimated_{0}, no_estimate_{0}, results_dropped_{0},
-      refused_{0};
+  std::atomic<std::uint64_t> submitted_{0}, superseded_{0}, estimated_{0}, no_estimate_{0},
+      results_dropped_{0}, refused_{0};
   std::thread thread_;
 };
 
