@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <limits>
 #include <stdexcept>
 #include <vector>
@@ -35,6 +34,17 @@ SplineWeights Spline(double x, int cells) {
   s.dw[1] = -2.0 * f;
   s.dw[2] = 0.5 + f;
   return s;
+}
+
+// The cube face a point projects onto: its major axis, and the two axes of the face's image.
+struct Face {
+  int axis, b, c;
+};
+
+Face FaceOf(const Eigen::Vector3d& abs_r) {
+  const int axis =
+      abs_r.x() >= abs_r.y() ? (abs_r.x() >= abs_r.z() ? 0 : 2) : (abs_r.y() >= abs_r.z() ? 1 : 2);
+  return {axis, axis == 2 ? 0 : axis + 1, axis == 0 ? 2 : axis - 1};
 }
 
 // The image of warped events on the ball's surface: a cube map, each face padded with a ring of
@@ -83,10 +93,8 @@ class WarpedEventImage {
       const double cos_a = std::cos(alpha);
       const Eigen::Vector3d r = s * cos_a + u.cross(s) * sin_a + u * (u.dot(s) * (1.0 - cos_a));
       const Eigen::Vector3d abs_r = r.cwiseAbs();
-      const int axis = abs_r.x() >= abs_r.y() ? (abs_r.x() >= abs_r.z() ? 0 : 2)
-                                              : (abs_r.y() >= abs_r.z() ? 1 : 2);
-      const int b = axis == 2 ? 0 : axis + 1;
-      const int c = axis == 0 ? 2 : axis - 1;
+      const Face face = FaceOf(abs_r);
+      const int axis = face.axis, b = face.b, c = face.c;
       const double inverse_major = 1.0 / abs_r[axis];
       const double x = (r[b] * inverse_major + 1.0) * half_cells - 0.5;
       const double y = (r[c] * inverse_major + 1.0) * half_cells - 0.5;
@@ -117,14 +125,7 @@ class WarpedEventImage {
         sinc = sin_a * inverse_alpha;
         cosc = (1.0 - cos_a) * inverse_alpha;
       }
-      votes_[k] = Vote{index,
-                       x,
-                       y,
-                       r,
-                       half_cells * inverse_major,
-                       static_cast<std::int8_t>(axis),
-                       static_cast<std::int8_t>(r[axis] < 0.0 ? -1 : 1),
-                       {dt * sinc, dt * cosc, dt * (1.0 - sinc)}};
+      votes_[k] = Vote{index, x, y, r, {dt * sinc, dt * cosc, dt * (1.0 - sinc)}};
     }
     ClearRings();
 
@@ -150,15 +151,14 @@ class WarpedEventImage {
           gy += row[i] * sx.w[i] * sy.dw[j];
         }
       }
-      // d(energy)/dr: x = (r_b / (s r_a) + 1) h - 1/2 on the face of axis a and sign s, so
-      // dx/dr_b = h / |r_a|, dx/dr_a = -h r_b s / r_a^2 (and y with r_c).
-      const int a = v.axis;
-      const int b = a == 2 ? 0 : a + 1;
-      const int c = a == 0 ? 2 : a - 1;
+      // d(energy)/dr: x = (r_b / |r_a| + 1) h - 1/2 on the face of axis a, so dx/dr_b = h / |r_a|
+      // and dx/dr_a = -h r_b / (|r_a| r_a) (and y with r_c).
+      const Face face = FaceOf(v.r.cwiseAbs());
+      const double h_over_major = half_cells / std::abs(v.r[face.axis]);
       Eigen::Vector3d de_dr;
-      de_dr[b] = v.h_over_major * gx;
-      de_dr[c] = v.h_over_major * gy;
-      de_dr[a] = -v.h_over_major * v.sign * (gx * v.r[b] + gy * v.r[c]) / std::abs(v.r[a]);
+      de_dr[face.b] = h_over_major * gx;
+      de_dr[face.c] = h_over_major * gy;
+      de_dr[face.axis] = -h_over_major * (gx * v.r[face.b] + gy * v.r[face.c]) / v.r[face.axis];
       const Eigen::Vector3d cross = de_dr.cross(v.r);
       for (int m = 0; m < 3; ++m)
         sums[m] += v.coefficient[m] * cross;
@@ -170,12 +170,10 @@ class WarpedEventImage {
 
  private:
   struct Vote {
-    std::size_t index;       // the first of its nine cells
-    double x, y;             // on its face, in cells
-    Eigen::Vector3d r;       // the rotated point
-    double h_over_major;     // half the cells over |r_axis|
-    std::int8_t axis, sign;  // the face's axis and side
-    double coefficient[3];   // dt sin(a)/a, dt (1 - cos(a))/a, dt (1 - sin(a)/a)
+    std::size_t index;      // the first of its nine cells
+    double x, y;            // on its face, in cells
+    Eigen::Vector3d r;      // the rotated point (its face follows from it)
+    double coefficient[3];  // dt sin(a)/a, dt (1 - cos(a))/a, dt (1 - sin(a)/a)
   };
 
   void ClearRings() {
@@ -245,6 +243,7 @@ bool DifferenceHessian(NegativeLogEnergy& f, const Eigen::Vector3d& w, const Eig
 
 struct NewtonResult {
   int iterations = 0;
+  double energy = 0.0;  // exp(-f) at the final w; 0 if f could not be evaluated
   Eigen::Vector3d gradient = Eigen::Vector3d::Zero();  // at the final w
   bool has_hessian = false;
   Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();    // the last one from differences,
@@ -265,6 +264,7 @@ NewtonResult MinimiseNewton(NegativeLogEnergy& f, Eigen::Vector3d& w, double sca
   double cost = 0.0;
   Eigen::Vector3d g;
   if (!f.Evaluate(w, cost, &g)) return result;
+  result.energy = std::exp(-cost);
   result.gradient = g;
   double radius = scale;
   Eigen::Matrix3d hessian;
@@ -310,6 +310,7 @@ NewtonResult MinimiseNewton(NegativeLogEnergy& f, Eigen::Vector3d& w, double sca
     }
     w += step;
     cost = new_cost;
+    result.energy = std::exp(-cost);
     const Eigen::Vector3d y = new_g - g;
     g = new_g;
     result.gradient = g;
@@ -521,17 +522,14 @@ CmaxResult CmaxEstimator::Estimate(const CmaxWindow& window,
   const CmaxPoints points = Sample(window, half_length(last), events(last), time_ordered);
   result.events_used = points.surface.size();
   result.events_off_ball = points.off_ball;
-  if (points.surface.size() < config_.min_events) {
-    result.w = initial_w;
-    return result;
-  }
+  if (points.surface.size() < config_.min_events) return result;
   solve(last, points);
   result.w = w;
+  result.objective = newton.energy;
   image.SetCells(last.cells);
   result.initial_objective = image.Energy(points, initial_w, nullptr);
-  result.objective = image.Energy(points, w, nullptr);
   result.still_objective = image.Energy(points, Eigen::Vector3d::Zero(), nullptr);
-  result.evaluations += 3;
+  result.evaluations += 2;
   if (!(result.objective >= config_.min_contrast_gain * result.still_objective)) {
     result.status = CmaxStatus::kNoContrast;
     return result;

@@ -151,8 +151,7 @@ TEST(CmaxWorker, TheDestructorStopsAWorkerThatNeverStartedOrIsIdle) {
     CmaxWorker idle(CmaxConfig{}, clock, 4, [&] { set_up.store(true); });
     idle.Start();
     ASSERT_TRUE(WaitFor([&] { return set_up.load(); }));
-  }
-  SUCCEED();
+  }  // a destructor that did not wake the sleeping worker would hang here
 }
 
 }  // namespace

@@ -107,29 +107,50 @@ void BM_SimEventCameraWindow(benchmark::State& state) {
 }
 BENCHMARK(BM_SimEventCameraWindow)->Unit(benchmark::kMillisecond);
 
-// CMax on one view's 10 ms window of that camera (100 rps, the logo towards the camera), from
-// the fast estimator's typical error (10 % fast, 8 degrees off): the accurate estimator's time
-// per window and view against issue 5's 5 ms on one core.
-void BM_SpinCmaxWindow(benchmark::State& state) {
+// A window of the default GCS camera (as BM_SimEventCameraWindow's) on `motion` from 0 to
+// `duration`, t_ref in its middle, the ball's centre and velocity exact.
+ace::spin::CmaxWindow RenderedCmaxWindow(const ace::sim::BallMotion& motion, double duration,
+                                         std::uint64_t seed) {
   const ace::perception::CameraCalibration calibration =
       ace::sim::StraightOnGcsCamera(Eigen::Vector3d(0.0, 0.0, 0.9), 3.0, 9000.0);
-  const ace::sim::BallMotion motion = SpinningBall();
   ace::sim::EventCameraRenderer renderer(calibration, ace::sim::EventCameraParams{},
-                                         ace::sim::BallAppearance{}, ace::sim::SceneLighting{}, 1);
+                                         ace::sim::BallAppearance{}, ace::sim::SceneLighting{},
+                                         seed);
   std::vector<ace::spin::Event> events;
-  renderer.Render(motion, 0.0, 0.010, events);
+  renderer.Render(motion, 0.0, duration, events);
   const ace::perception::CameraModel camera(calibration);
   ace::spin::CmaxWindow window;
   window.camera_centre = camera.centre();
-  window.t_ref = 0.005;
-  window.ball_centre = motion.p0;
+  window.t_ref = duration / 2;
+  window.ball_centre = motion.Position(window.t_ref);
+  window.ball_velocity = motion.v;
   for (const ace::spin::Event& e : events) {
     window.rays.push_back(camera.Ray(Eigen::Vector2d(e.x, e.y)));
     window.times.push_back((static_cast<double>(e.t_us) + 0.5) * 1e-6);
   }
-  const Eigen::Vector3d start =
-      Eigen::AngleAxisd(8.0 * 3.141592653589793 / 180.0, motion.w.normalized().unitOrthogonal()) *
-      motion.w * 1.1;
+  return window;
+}
+
+// The start CMax gets from the fast estimator: `percent` off in magnitude (faster or slower) and
+// `degrees` off in axis.
+Eigen::Vector3d PerturbedStart(const Eigen::Vector3d& w, double percent, double degrees,
+                               bool faster) {
+  return Eigen::AngleAxisd(degrees * 3.141592653589793 / 180.0, w.normalized().unitOrthogonal()) *
+         w * (1.0 + (faster ? 0.01 : -0.01) * percent);
+}
+
+// The window CMax needs: 2 rad of rotation at the starting spin, at least 10 ms.
+double CmaxWindowLength(const Eigen::Vector3d& start) {
+  return std::clamp(2.0 / start.norm(), 0.010, 0.040);
+}
+
+// CMax on one view's 10 ms window of that camera (100 rps, the logo towards the camera), from
+// the fast estimator's typical error (10 % fast, 8 degrees off): the accurate estimator's time
+// per window and view against issue 5's 5 ms on one core.
+void BM_SpinCmaxWindow(benchmark::State& state) {
+  const ace::sim::BallMotion motion = SpinningBall();
+  const ace::spin::CmaxWindow window = RenderedCmaxWindow(motion, 0.010, 1);
+  const Eigen::Vector3d start = PerturbedStart(motion.w, 10.0, 8.0, true);
   const ace::spin::CmaxEstimator cmax;
   ace::spin::CmaxResult result;
   for (auto _ : state) {
@@ -143,55 +164,38 @@ void BM_SpinCmaxWindow(benchmark::State& state) {
 }
 BENCHMARK(BM_SpinCmaxWindow)->Unit(benchmark::kMillisecond);
 
-// CMax across spin rates: a window at the argument's rps (in rps) about an oblique axis, as long
-// as the caller makes it (2 rad at the starting spin, at least 10 ms), the logo at a random
-// orientation, from the same 10 % and 8 degree start.
+// CMax across spin rates: a window at the argument's rate (rps) about an oblique axis, as long as
+// the caller makes it, the logo at a fixed oblique orientation, from 10 % slow and 8 degrees off.
 void BM_SpinCmaxRate(benchmark::State& state) {
-  const ace::perception::CameraCalibration calibration =
-      ace::sim::StraightOnGcsCamera(Eigen::Vector3d(0.0, 0.0, 0.9), 3.0, 9000.0);
   ace::sim::BallMotion motion;
   motion.p0 = Eigen::Vector3d(0.0, 0.0, 0.9);
   motion.orientation0 =
       Eigen::AngleAxisd(2.0, Eigen::Vector3d(0.6, -0.3, 0.7).normalized()).toRotationMatrix();
   motion.w = Eigen::Vector3d(-0.5, 0.4, 0.8).normalized() * static_cast<double>(state.range(0)) *
              2.0 * 3.141592653589793;
-  const Eigen::Vector3d start =
-      Eigen::AngleAxisd(8.0 * 3.141592653589793 / 180.0, motion.w.normalized().unitOrthogonal()) *
-      motion.w * 0.9;
-  const double duration = std::clamp(2.0 / start.norm(), 0.010, 0.040);
-  ace::sim::EventCameraRenderer renderer(calibration, ace::sim::EventCameraParams{},
-                                         ace::sim::BallAppearance{}, ace::sim::SceneLighting{}, 2);
-  std::vector<ace::spin::Event> events;
-  renderer.Render(motion, 0.0, duration, events);
-  const ace::perception::CameraModel camera(calibration);
-  ace::spin::CmaxWindow window;
-  window.camera_centre = camera.centre();
-  window.t_ref = duration / 2;
-  window.ball_centre = motion.p0;
-  for (const ace::spin::Event& e : events) {
-    window.rays.push_back(camera.Ray(Eigen::Vector2d(e.x, e.y)));
-    window.times.push_back((static_cast<double>(e.t_us) + 0.5) * 1e-6);
-  }
+  const Eigen::Vector3d start = PerturbedStart(motion.w, 10.0, 8.0, false);
+  const double duration = CmaxWindowLength(start);
+  const ace::spin::CmaxWindow window = RenderedCmaxWindow(motion, duration, 2);
   const ace::spin::CmaxEstimator cmax;
   ace::spin::CmaxResult result;
   for (auto _ : state) {
     result = cmax.Estimate(window, start);
     benchmark::DoNotOptimize(result.w.data());
   }
-  state.counters["window_events"] = static_cast<double>(events.size());
+  state.counters["window_ms"] = 1e3 * duration;
+  state.counters["window_events"] = static_cast<double>(window.rays.size());
   state.counters["evaluations"] = result.evaluations;
   state.counters["error_percent"] = 100.0 * (result.w - motion.w).norm() / motion.w.norm();
 }
 BENCHMARK(BM_SpinCmaxRate)->Arg(10)->Arg(50)->Arg(100)->Arg(150)->Unit(benchmark::kMillisecond);
 
 // CMax over 24 windows of random spins (10-150 rps, random axes and orientations, seeded), each as
-// long as the caller makes it, from the 10 % and 8 degree start: one iteration estimates all 24.
-// The counters give the distribution over the windows of their time (each window's median over
-// the iterations) and of their errors.
+// long as the caller makes it, from a start the arguments' percent and degrees off (alternately
+// fast and slow): one iteration estimates all 24. The counters give the distribution over the
+// windows of their time (each window's median over the iterations), evaluations and errors.
 void BM_SpinCmaxSweep(benchmark::State& state) {
-  const ace::perception::CameraCalibration calibration =
-      ace::sim::StraightOnGcsCamera(Eigen::Vector3d(0.0, 0.0, 0.9), 3.0, 9000.0);
-  const ace::perception::CameraModel camera(calibration);
+  const double percent = static_cast<double>(state.range(0));
+  const double degrees = static_cast<double>(state.range(1));
   struct Case {
     Eigen::Vector3d w, start;
     ace::spin::CmaxWindow window;
@@ -208,28 +212,15 @@ void BM_SpinCmaxSweep(benchmark::State& state) {
                               .toRotationMatrix();
     Case c;
     c.w = motion.w;
-    c.start =
-        Eigen::AngleAxisd(8.0 * 3.141592653589793 / 180.0, motion.w.normalized().unitOrthogonal()) *
-        motion.w * (i % 2 ? 1.1 : 0.9);
-    const double duration = std::clamp(2.0 / c.start.norm(), 0.010, 0.040);
-    ace::sim::EventCameraRenderer renderer(calibration, ace::sim::EventCameraParams{},
-                                           ace::sim::BallAppearance{}, ace::sim::SceneLighting{},
-                                           static_cast<std::uint64_t>(1000 + i));
-    std::vector<ace::spin::Event> events;
-    renderer.Render(motion, 0.0, duration, events);
-    c.window.camera_centre = camera.centre();
-    c.window.t_ref = duration / 2;
-    c.window.ball_centre = motion.Position(c.window.t_ref);
-    c.window.ball_velocity = motion.v;
-    for (const ace::spin::Event& e : events) {
-      c.window.rays.push_back(camera.Ray(Eigen::Vector2d(e.x, e.y)));
-      c.window.times.push_back((static_cast<double>(e.t_us) + 0.5) * 1e-6);
-    }
+    c.start = PerturbedStart(motion.w, percent, degrees, i % 2 == 1);
+    c.window =
+        RenderedCmaxWindow(motion, CmaxWindowLength(c.start), static_cast<std::uint64_t>(1000 + i));
     cases.push_back(std::move(c));
   }
   const ace::spin::CmaxEstimator cmax;
   std::vector<std::vector<double>> times(cases.size());
-  std::vector<double> magnitude(cases.size()), axis(cases.size()), chi2(cases.size());
+  std::vector<double> magnitude(cases.size()), axis(cases.size()), chi2(cases.size()),
+      evaluations(cases.size());
   for (auto _ : state) {
     for (std::size_t i = 0; i < cases.size(); ++i) {
       const auto start = std::chrono::steady_clock::now();
@@ -238,6 +229,7 @@ void BM_SpinCmaxSweep(benchmark::State& state) {
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
               .count();
       times[i].push_back(ms);
+      evaluations[i] = r.evaluations;
       magnitude[i] = 100.0 * std::abs(r.w.norm() - cases[i].w.norm()) / cases[i].w.norm();
       const Eigen::Vector3d e = r.w - cases[i].w;
       chi2[i] = r.status == ace::spin::CmaxStatus::kOk ? e.dot(r.covariance.inverse() * e) : 1e9;
@@ -255,6 +247,7 @@ void BM_SpinCmaxSweep(benchmark::State& state) {
   state.counters["window_ms_median"] = quantile(milliseconds, 0.5);
   state.counters["window_ms_p90"] = quantile(milliseconds, 0.9);
   state.counters["window_ms_max"] = quantile(milliseconds, 1.0);
+  state.counters["evaluations_median"] = quantile(evaluations, 0.5);
   state.counters["magnitude_percent_median"] = quantile(magnitude, 0.5);
   state.counters["magnitude_percent_max"] = quantile(magnitude, 1.0);
   state.counters["axis_deg_median"] = quantile(axis, 0.5);
@@ -262,6 +255,7 @@ void BM_SpinCmaxSweep(benchmark::State& state) {
   // e' S^-1 e: chi-square(3)'s median is 2.37 when the covariance is right.
   state.counters["chi2_median"] = quantile(chi2, 0.5);
 }
-BENCHMARK(BM_SpinCmaxSweep)->Unit(benchmark::kMillisecond);
+// The fast estimator's typical error (the paper's online CNN: 8.8 % and 6.4 degrees), and twice.
+BENCHMARK(BM_SpinCmaxSweep)->Args({10, 8})->Args({20, 15})->Unit(benchmark::kMillisecond);
 
 }  // namespace
