@@ -87,6 +87,12 @@ sim:
     false_blobs: 0.1           # false detections per camera and frame (Poisson) [-]
     false_blob_min_radius: 1.0 # their mean radius, uniform in [min, max] [px]
     false_blob_max_radius: 6.0 # [px]
+  event_cameras:               # the GCS event cameras of `sim run --render events` (docs/spin.md, event rendering)
+    threshold: 0.25            # log-intensity contrast threshold, per pixel and polarity: its mean [-]
+    threshold_sigma: 0.03      # and its spread across pixels [-]
+    min_threshold: 0.05        # no pixel's threshold below this [-]
+    refractory_us: 2           # a pixel's events closer than this are lost [us]
+    noise_rate: 0.1            # background events per pixel and second [Hz]
   shots:                       # opening shots of the episodes (docs/shots.md)
     serve_fraction: 0.3        # probability that an episode opens with a serve [-]
     human_fraction: 0.5        # probability of sampling the human dataset, else the synthetic one [-]

@@ -64,6 +64,7 @@ AceConfig ParseAceConfig(const core::ConfigDocument& document) {
   config.shots = sim::ParseShotSamplingConfig(sim.Child("shots"));
   config.world = sim::ParseSimConfig(sim, config.sim);
   config.cameras = sim::ParseCameraMasksConfig(sim.Child("cameras"));
+  config.event_cameras = sim::ParseEventCamerasConfig(sim.Child("event_cameras"));
   sim.ExpectNoOtherKeys();
   const core::ConfigNode perception = root.Child("perception");
   config.placement = perception::ParsePlacementConfig(perception.Child("placement"));

@@ -3,6 +3,7 @@
 #include "ace/app/sim_log.hpp"
 
 #include <BallPositionMeasurement.h>
+#include <GazeState.h>
 #include <SpinMeasurement.h>
 #include <TruthBall.h>
 #include <TruthEvent.h>
@@ -100,6 +101,62 @@ void SimLogWriter::FlushMasks(std::optional<std::uint64_t> log_time) {
   }
 }
 
+std::string GcsEventsTopic(std::size_t unit) {
+  return "/gcs/" + std::to_string(unit) + "/events";
+}
+
+std::string GcsStateTopic(std::size_t unit) {
+  return "/gcs/" + std::to_string(unit) + "/state";
+}
+
+void SimLogWriter::EnableGcsEvents(std::unique_ptr<sim::GcsEventCameras> cameras) {
+  GcsEvents g;
+  const std::size_t units = cameras->units();
+  g.encoders.resize(units);
+  for (std::size_t k = 0; k < units; ++k) {
+    g.event_channels.push_back(writer_.AddChannel(0, GcsEventsTopic(k), kGcsEventsEncoding));
+    g.state_channels.push_back(AddTypedChannel(writer_, "ace::msgs::GazeState", GcsStateTopic(k)));
+  }
+  g.cameras = std::move(cameras);
+  gcs_ = std::move(g);
+}
+
+void SimLogWriter::RecordGcs(double t, const physics::BallState& ball) {
+  GcsEvents& g = *gcs_;
+  g.cameras->Step(t, ball, g.steps);
+  const double t_begin = std::min(g.t, t);
+  g.t = t;
+  for (std::size_t k = 0; k < g.steps.size(); ++k) {
+    const sim::GcsUnitStep& s = g.steps[k];
+    g.words.clear();
+    g.encoders[k].Encode(s.events, g.words);
+    // A quiet sensor still sends its time: the stream's clock follows the simulation's.
+    g.encoders[k].AdvanceTo(static_cast<std::int64_t>(std::floor(t * 1e6)), g.words);
+    g.events += s.events.size();
+    if (!g.words.empty()) {
+      writer_.Write(g.event_channels[k], LogTime(ToNanoseconds(t)), LogTime(ToNanoseconds(t_begin)),
+                    std::as_bytes(std::span(g.words)));
+    }
+    if (!s.commanded) continue;
+    const spin::GcsGeometry& geometry = g.cameras->gaze().systems[k];
+    msgs::GazeState msg;
+    msg.stamp_ns(ToNanoseconds(s.command.t));
+    msg.unit(static_cast<std::uint8_t>(k));
+    msg.name(geometry.name);
+    msg.mirror({s.state.mirror[0], s.state.mirror[1]});
+    msg.focus(s.state.focus);
+    msg.command_mirror({s.command.state.mirror[0], s.command.state.mirror[1]});
+    msg.command_focus(s.command.state.focus);
+    msg.command_rate({s.command.rate.mirror[0], s.command.rate.mirror[1], s.command.rate.focus});
+    msg.tracking(s.command.tracking);
+    msg.within_limits(s.command.within_limits);
+    msg.tracking_error_px(s.tracking_error_px);
+    msg.blur_px(s.blur_px);
+    msgs::EncodeCdr(msg, buffer_);
+    writer_.Write(g.state_channels[k], LogTime(msg.stamp_ns()), LogTime(msg.stamp_ns()), buffer_);
+  }
+}
+
 SimLogWriter::SimLogWriter(const std::filesystem::path& path, const io::McapWriterOptions& options,
                            std::string_view config_yaml)
     : writer_(path, options) {
@@ -128,6 +185,7 @@ void SimLogWriter::OnEpisodeStart(std::uint32_t episode, double t,
   msg.w(ToArray(initial.shot.w));
   msgs::EncodeCdr(msg, buffer_);
   writer_.Write(events_channel_, LogTime(msg.stamp_ns()), LogTime(msg.stamp_ns()), buffer_);
+  if (gcs_) gcs_->cameras->OnBallReset();
 }
 
 void SimLogWriter::OnTruth(std::uint32_t episode, double t, const physics::BallState& ball,
@@ -155,6 +213,7 @@ void SimLogWriter::OnTruth(std::uint32_t episode, double t, const physics::BallS
   msgs::EncodeCdr(r, buffer_);
   writer_.Write(robot_channel_, LogTime(stamp), LogTime(stamp), buffer_);
   if (masks_) RecordMasks(t, ball, robot);
+  if (gcs_) RecordGcs(t, ball);
 }
 
 void SimLogWriter::OnContact(std::uint32_t episode, const physics::ContactEvent& contact) {
@@ -202,6 +261,7 @@ void SimLogWriter::OnBallPosition(std::uint32_t episode, const sim::BallPosition
   msg.p(ToArray(m.p));
   msgs::EncodeCdr(msg, buffer_);
   writer_.Write(position_channel_, LogTime(msg.arrival_ns()), LogTime(msg.capture_ns()), buffer_);
+  if (gcs_) gcs_->cameras->OnBallPosition(m);
 }
 
 void SimLogWriter::OnSpin(std::uint32_t episode, const sim::SpinMeasurement& m) {
@@ -213,6 +273,7 @@ void SimLogWriter::OnSpin(std::uint32_t episode, const sim::SpinMeasurement& m) 
   msg.w(ToArray(m.w));
   msgs::EncodeCdr(msg, buffer_);
   writer_.Write(spin_channel_, LogTime(msg.arrival_ns()), LogTime(msg.capture_ns()), buffer_);
+  if (gcs_) gcs_->cameras->OnSpin(m);
 }
 
 }  // namespace ace::app

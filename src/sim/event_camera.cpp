@@ -54,11 +54,41 @@ perception::CameraCalibration StraightOnGcsCamera(const Eigen::Vector3d& target,
   return camera;
 }
 
+CameraView ViewOf(const perception::CameraCalibration& camera, double blur_px) {
+  CameraView view;
+  view.world_from_camera = camera.rotation.transpose();
+  view.centre = -camera.rotation.transpose() * camera.translation;
+  view.blur_px = blur_px;
+  return view;
+}
+
+namespace {
+
+perception::CameraCalibration AtOrigin(perception::CameraCalibration camera) {
+  camera.rotation.setIdentity();
+  camera.translation.setZero();
+  return camera;
+}
+
+// The blur circle sampled by seven rays: its centre and six around it at the radius that halves
+// the area of the outer six-sevenths (each ray stands for a seventh of the circle).
+constexpr int kBlurRays = 7;
+constexpr double kBlurRingRadius = 0.756;  // of the circle's radius: sqrt((1/7 + 1) / 2)
+constexpr double kHalfRoot3 = 0.8660254037844386;
+constexpr double kRingCos[kBlurRays - 1] = {1.0, 0.5, -0.5, -1.0, -0.5, 0.5};  // every 60 degrees
+constexpr double kRingSin[kBlurRays - 1] = {0.0, kHalfRoot3,  kHalfRoot3,
+                                            0.0, -kHalfRoot3, -kHalfRoot3};
+// Below this diameter one ray per pixel: the blur is within the interpolation's own error.
+constexpr double kMinBlurPx = 0.5;
+
+}  // namespace
+
 EventCameraRenderer::EventCameraRenderer(const perception::CameraCalibration& camera,
                                          const EventCameraParams& params,
                                          const BallAppearance& appearance,
                                          const SceneLighting& lighting, std::uint64_t seed)
-    : camera_(camera),
+    : intrinsics_(AtOrigin(camera)),
+      view_(ViewOf(camera)),
       params_(params),
       appearance_(appearance),
       face_(appearance),
@@ -87,7 +117,7 @@ EventCameraRenderer::EventCameraRenderer(const perception::CameraCalibration& ca
   rays_.reserve(pixels);
   for (int y = 0; y < p.crop_height; ++y) {
     for (int x = 0; x < p.crop_width; ++x) {
-      rays_.push_back(camera_.Ray(Eigen::Vector2d(p.crop_x + x, p.crop_y + y)));
+      rays_.push_back(intrinsics_.Ray(Eigen::Vector2d(p.crop_x + x, p.crop_y + y)));
     }
   }
   const auto draw = [&] {
@@ -104,43 +134,116 @@ EventCameraRenderer::EventCameraRenderer(const perception::CameraCalibration& ca
   last_event_us_.assign(pixels, -std::numeric_limits<double>::infinity());
 }
 
-EventCameraRenderer::Disc EventCameraRenderer::ImageDisc(const Eigen::Vector3d& centre) const {
+EventCameraRenderer::Scene EventCameraRenderer::SceneAt(const BallMotion& motion,
+                                                        const CameraView& view, double t) const {
+  const Eigen::Matrix3d& r = view.world_from_camera;
+  Scene scene;
+  scene.centre = r.transpose() * (motion.Position(t) - view.centre);
+  scene.ball_from_camera = motion.Orientation(t).transpose() * r;
+  scene.toward_light = r.transpose() * lighting_.toward_light;
+  scene.blur_px = view.blur_px;
+  return scene;
+}
+
+EventCameraRenderer::Disc EventCameraRenderer::ImageDisc(const Scene& scene) const {
   Disc disc;
-  const double distance = (centre - camera_.centre()).norm();
-  const std::optional<Eigen::Vector2d> pixel = camera_.Project(centre);
+  const double distance = scene.centre.norm();
+  const std::optional<Eigen::Vector2d> pixel = intrinsics_.Project(scene.centre);
   if (!pixel || distance <= appearance_.radius) return disc;
   disc.u = pixel->x() - params_.crop_x;
   disc.v = pixel->y() - params_.crop_y;
   // The limb's angular radius through the focal length, widened for the stretch off the axis
-  // (a telephoto's few degrees) and a pixel and a half so that no touched pixel is missed.
-  disc.radius = focal_px_ * std::tan(std::asin(appearance_.radius / distance)) * 1.05 + 1.5;
+  // (a telephoto's few degrees), the blur circle and a pixel and a half so that no touched
+  // pixel is missed.
+  disc.radius = focal_px_ * std::tan(std::asin(appearance_.radius / distance)) * 1.05 +
+                0.5 * scene.blur_px + 1.5;
   return disc;
 }
 
-double EventCameraRenderer::PixelLogIntensity(std::size_t pixel, const Eigen::Vector3d& centre,
-                                              const Eigen::Matrix3d& world_to_ball) const {
-  const Eigen::Vector3d& d = rays_[pixel];
-  const Eigen::Vector3d oc = centre - camera_.centre();
+double EventCameraRenderer::RayIntensity(const Eigen::Vector3d& d, const Scene& scene) const {
+  const Eigen::Vector3d& oc = scene.centre;
   const double b = d.dot(oc);
   const double r = appearance_.radius;
   const double discriminant = b * b - (oc.squaredNorm() - r * r);
-  if (discriminant < 0.0 || b <= 0.0) return log_background_;
+  if (discriminant < 0.0 || b <= 0.0) return lighting_.background;
   const double s = b - std::sqrt(discriminant);  // the first hit along the ray
-  const Eigen::Vector3d n = (d * s - oc) / r;    // the surface normal there, world
-  const double albedo = face_.Albedo(world_to_ball * n);
+  const Eigen::Vector3d n = (d * s - oc) / r;    // the surface normal there, camera frame
+  const double albedo = face_.Albedo(scene.ball_from_camera * n);
   const double shade =
-      lighting_.ambient + lighting_.diffuse * std::max(0.0, n.dot(lighting_.toward_light));
-  return std::log(albedo * shade + kLogEpsilon);
+      lighting_.ambient + lighting_.diffuse * std::max(0.0, n.dot(scene.toward_light));
+  return albedo * shade;
 }
 
-double EventCameraRenderer::StepSeconds(const BallMotion& motion, double t) const {
-  const double distance = (motion.Position(t) - camera_.centre()).norm();
-  // The fastest image motion of a surface point: spin at the limb plus the ball's own motion.
-  const double speed_px = (motion.w.norm() * appearance_.radius + motion.v.norm()) * focal_px_ /
-                          std::max(distance, appearance_.radius);
+double EventCameraRenderer::PixelLogIntensity(std::size_t pixel, const Scene& scene) const {
+  if (scene.blur_px >= kMinBlurPx) return BlurredLogIntensity(rays_[pixel], scene);
+  const double intensity = RayIntensity(rays_[pixel], scene);
+  // (the background's log is kept: the pixels around the limb miss the ball at most steps)
+  return intensity == lighting_.background ? log_background_ : std::log(intensity + kLogEpsilon);
+}
+
+double EventCameraRenderer::BlurredLogIntensity(const Eigen::Vector3d& d,
+                                                const Scene& scene) const {
+  // The mean intensity over the blur circle, by rays through points of the image plane around
+  // the pixel's.
+  const Eigen::Matrix3d& k = intrinsics_.calibration().camera_matrix;
+  const double ring = kBlurRingRadius * 0.5 * scene.blur_px;
+  const Eigen::Vector2d plane(d.x() / d.z(), d.y() / d.z());
+  double sum = RayIntensity(d, scene);
+  for (int j = 0; j < kBlurRays - 1; ++j) {
+    const Eigen::Vector3d ray(plane.x() + ring * kRingCos[j] / k(0, 0),
+                              plane.y() + ring * kRingSin[j] / k(1, 1), 1.0);
+    sum += RayIntensity(ray.normalized(), scene);
+  }
+  return std::log(sum / kBlurRays + kLogEpsilon);
+}
+
+double EventCameraRenderer::StepSeconds(const BallMotion& motion, const CameraPath& path,
+                                        double t) const {
+  const CameraView view = path.At(t);
+  const Eigen::Matrix3d& r = view.world_from_camera;
+  const Eigen::Vector3d centre = r.transpose() * (motion.Position(t) - view.centre);
+  const double distance = std::max(centre.norm(), appearance_.radius);
+  const Eigen::Vector3d along = centre / distance;
+  // The ball's centre as the camera sees it move (a camera that follows the ball sees it slow).
+  const Eigen::Vector3d omega = r.transpose() * path.angular_velocity;
+  const Eigen::Vector3d v = r.transpose() * (motion.v - path.centre_velocity) - omega.cross(centre);
+  const double radial = std::abs(v.dot(along));
+  const double across = (v - v.dot(along) * along).norm();
+  // The fastest image motion of a surface point: the centre's across the line of sight, the
+  // spin at the limb, the image growing as the ball comes closer, and the image turning about
+  // the centre with the camera.
+  const double rim = appearance_.radius / distance;
+  const double speed_px = (across + motion.w.norm() * appearance_.radius + radial * rim +
+                           omega.norm() * appearance_.radius) *
+                          focal_px_ / distance;
   const double max_step = params_.max_step_us * 1e-6;
   if (speed_px <= 0.0) return max_step;
   return std::clamp(params_.max_step_pixels / speed_px, 1e-6, max_step);
+}
+
+EventCameraRenderer::CameraPath::CameraPath(const CameraView& begin, const CameraView& end,
+                                            double t_begin, double t_end)
+    : begin_(begin),
+      end_(end),
+      q_begin_(begin.world_from_camera),
+      q_end_(end.world_from_camera),
+      t_begin_(t_begin),
+      duration_(t_end - t_begin) {
+  if (duration_ > 0.0) {
+    const Eigen::AngleAxisd turn(end.world_from_camera * begin.world_from_camera.transpose());
+    angular_velocity = turn.axis() * (turn.angle() / duration_);
+    centre_velocity = (end.centre - begin.centre) / duration_;
+  }
+}
+
+CameraView EventCameraRenderer::CameraPath::At(double t) const {
+  if (duration_ <= 0.0) return end_;
+  const double a = std::clamp((t - t_begin_) / duration_, 0.0, 1.0);
+  CameraView view;
+  view.world_from_camera = q_begin_.slerp(a, q_end_).toRotationMatrix();
+  view.centre = begin_.centre + a * (end_.centre - begin_.centre);
+  view.blur_px = begin_.blur_px + a * (end_.blur_px - begin_.blur_px);
+  return view;
 }
 
 void EventCameraRenderer::Emit(std::size_t pixel, double t_us, std::uint8_t polarity,
@@ -158,16 +261,20 @@ void EventCameraRenderer::Emit(std::size_t pixel, double t_us, std::uint8_t pola
 }
 
 std::vector<double> EventCameraRenderer::LogIntensity(const BallMotion& motion, double t) const {
-  const Eigen::Vector3d centre = motion.Position(t);
-  const Eigen::Matrix3d world_to_ball = motion.Orientation(t).transpose();
+  const Scene scene = SceneAt(motion, view_, t);
   std::vector<double> image(rays_.size());
   for (std::size_t i = 0; i < rays_.size(); ++i)
-    image[i] = PixelLogIntensity(i, centre, world_to_ball);
+    image[i] = PixelLogIntensity(i, scene);
   return image;
 }
 
 void EventCameraRenderer::Render(const BallMotion& motion, double t_begin, double t_end,
                                  std::vector<spin::Event>& out) {
+  Render(motion, view_, t_begin, t_end, out);
+}
+
+void EventCameraRenderer::Render(const BallMotion& motion, const CameraView& view_at_end,
+                                 double t_begin, double t_end, std::vector<spin::Event>& out) {
   const double noise_rate_per_us =
       params_.noise_rate_hz * static_cast<double>(rays_.size()) * 1e-6;  // the whole crop's
   const auto next_noise_gap_us = [&] {
@@ -175,26 +282,27 @@ void EventCameraRenderer::Render(const BallMotion& motion, double t_begin, doubl
                                    : std::numeric_limits<double>::infinity();
   };
   if (!started_) {
+    view_ = view_at_end;
     level_ = LogIntensity(motion, t_begin);
     reference_ = level_;
     t_ = t_begin;
-    previous_disc_ = ImageDisc(motion.Position(t_begin));
+    previous_disc_ = ImageDisc(SceneAt(motion, view_, t_begin));
     next_noise_us_ = t_begin * 1e6 + next_noise_gap_us();
     started_ = true;
   } else if (std::abs(t_begin - t_) > 1e-12) {
     throw std::invalid_argument("event camera: a window from " + std::to_string(t_begin) +
                                 " s does not continue the stream at " + std::to_string(t_) + " s");
   }
+  const CameraPath path(view_, view_at_end, t_begin, t_end);
   const int width = params_.crop_width;
   const int height = params_.crop_height;
   std::vector<spin::Event> step_events;
   while (t_ < t_end) {
-    const double t1 = std::min(t_end, t_ + StepSeconds(motion, t_));
+    const double t1 = std::min(t_end, t_ + StepSeconds(motion, path, t_));
     const double ta_us = t_ * 1e6;
     const double tb_us = t1 * 1e6;
-    const Eigen::Vector3d centre = motion.Position(t1);
-    const Eigen::Matrix3d world_to_ball = motion.Orientation(t1).transpose();
-    const Disc disc = ImageDisc(centre);
+    const Scene scene = SceneAt(motion, path.At(t1), t1);
+    const Disc disc = ImageDisc(scene);
     step_events.clear();
 
     // Only pixels the ball covers now or covered at the last sample can have changed.
@@ -217,7 +325,7 @@ void EventCameraRenderer::Render(const BallMotion& motion, double t_begin, doubl
         const std::size_t i = static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
                               static_cast<std::size_t>(x);
         const double before = level_[i];
-        const double after = PixelLogIntensity(i, centre, world_to_ball);
+        const double after = PixelLogIntensity(i, scene);
         level_[i] = after;
         // Each threshold crossing of the level, timed by linear interpolation over the step.
         double& reference = reference_[i];
@@ -254,6 +362,7 @@ void EventCameraRenderer::Render(const BallMotion& motion, double t_begin, doubl
     t_ = t1;
     ++steps_;
   }
+  view_ = path.At(t_end);
 }
 
 }  // namespace ace::sim

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -16,7 +17,9 @@
 #include "ace/app/config.hpp"
 #include "ace/app/sim_stats.hpp"
 #include "ace/io/mcap_reader.hpp"
+#include "ace/spin/evt3.hpp"
 #include "source_tree.hpp"
+#include "test_scale.hpp"
 
 namespace ace::app {
 namespace {
@@ -80,6 +83,59 @@ TEST(SimLog, SameSeedAndConfigWriteTheSameFileByteForByte) {
   EXPECT_GT(counts[std::string(kSpinTopic)], 100u);
   EXPECT_GE(counts[std::string(kTruthEventsTopic)], 12u);  // a start and an end per episode
   for (const auto& p : {a, b, c})
+    std::filesystem::remove(p);
+}
+
+// `sim run --render events`: each unit's events are one EVT 3.0 stream over its topic's messages,
+// decoding without a fault to what the writer counted; one command per gaze period; and the same
+// seed writes the same file. Two short episodes (the second starts the ball anew), one unit.
+TEST(SimLog, TheGcsUnitsEventsDecodeAsOneStreamPerUnitAndRepeatByteForByte) {
+  if (test::kSweepDivisor > 1)
+    GTEST_SKIP() << "the renderer takes minutes under the sanitizers: the Release build runs it";
+  AceConfig config =
+      LoadAceConfig(std::nullopt, SourceTreePaths({"sim.episode.max_duration=0.06"}));
+  config.gaze.systems.resize(1);
+  const auto record = [&](const std::filesystem::path& path) {
+    sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits, config.sim,
+                             config.world);
+    const sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());
+    sim::HoldController hold(simulator.world());
+    SimLogWriter log(path, config.log, config.resolved_yaml);
+    log.EnableGcsEvents(std::make_unique<sim::GcsEventCameras>(
+        config.gaze, config.event_cameras, config.physics, config.perception.pipeline.tracker,
+        simulator.world().period(), config.sim.ball_position.noise_std, config.sim.seed));
+    core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
+    for (int i = 0; i < 2; ++i)
+      simulator.RunEpisode(sampler.Sample(rng), hold, &log);
+    log.Close();
+    return log.gcs_events();
+  };
+  const auto a = TempPath("gcs_a.mcap");
+  const auto b = TempPath("gcs_b.mcap");
+  const std::uint64_t events = record(a);
+  EXPECT_EQ(record(b), events);
+  EXPECT_EQ(Bytes(a), Bytes(b));
+  EXPECT_GT(events, 10000u);
+
+  io::McapReader reader(a);
+  std::vector<std::uint8_t> stream;
+  std::size_t states = 0, truths = 0;
+  reader.ReadMessages([&](const io::McapMessage& m) {
+    if (m.channel->topic == GcsEventsTopic(0)) {
+      EXPECT_EQ(m.channel->message_encoding, kGcsEventsEncoding);
+      const auto* bytes = reinterpret_cast<const std::uint8_t*>(m.data.data());
+      stream.insert(stream.end(), bytes, bytes + m.data.size());
+    }
+    if (m.channel->topic == GcsStateTopic(0)) ++states;
+    if (m.channel->topic == kTruthBallTopic) ++truths;
+  });
+  const spin::DecodedEvt3 decoded = spin::DecodeEvt3(stream, config.event_cameras.camera.sensor);
+  EXPECT_EQ(decoded.events.size(), events);
+  EXPECT_FALSE(decoded.counters.Repaired());
+  // 500 Hz commands on the 1 ms truth: one per two truth steps (an episode's start reports its
+  // time twice).
+  EXPECT_NEAR(static_cast<double>(states), static_cast<double>(truths) / 2.0, 4.0);
+  for (const auto& p : {a, b})
     std::filesystem::remove(p);
 }
 

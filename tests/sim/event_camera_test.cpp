@@ -201,5 +201,77 @@ TEST(EventCamera, AWindowMustContinueTheStream) {
                std::invalid_argument);
 }
 
+// A camera turning with a ball that crosses its view (10 m/s, 0.1 m in 10 ms: some 300 px of a
+// still camera's image) sees it stand still: a plain, unspinning ball then makes almost no
+// events, where the still camera sees its edge sweep across the crop.
+TEST(EventCamera, ACameraTurningWithTheBallSeesItStandStill) {
+  if (test::kSweepDivisor > 1) GTEST_SKIP() << kReleaseOnly;
+  BallAppearance plain;
+  plain.print_albedo = plain.ball_albedo;
+  BallMotion motion;
+  motion.p0 = Eigen::Vector3d(-0.05, 0.0, 0.9);
+  motion.v = Eigen::Vector3d(10.0, 0.0, 0.0);
+  const perception::CameraCalibration still = GcsCamera();
+  const Eigen::Vector3d centre = ViewOf(still).centre;
+  const auto following = [&](double t) {
+    CameraView view;
+    view.world_from_camera = perception::LookAtRotation(centre, motion.Position(t)).transpose();
+    view.centre = centre;
+    return view;
+  };
+  const auto render = [&](bool follow) {
+    EventCameraRenderer renderer(still, Noiseless(), plain, SceneLighting{}, 1);
+    std::vector<spin::Event> events;
+    for (int k = 0; k <= 20; ++k) {  // 0.5 ms calls, a GCS command period's order
+      const double t0 = k == 0 ? 0.0 : (k - 1) * 0.0005;
+      const double t1 = k * 0.0005;
+      if (follow) {
+        renderer.Render(motion, following(t1), t0, t1, events);
+      } else {
+        renderer.Render(motion, t0, t1, events);
+      }
+    }
+    return events;
+  };
+  const std::vector<spin::Event> fixed = render(false);
+  const std::vector<spin::Event> followed = render(true);
+  ASSERT_GT(fixed.size(), 10000u);
+  EXPECT_LT(followed.size(), fixed.size() / 100) << followed.size() << " of " << fixed.size();
+}
+
+// Out of focus, the ball's limb spreads over the blur circle: a pixel just outside the sharp
+// limb brightens, the upper half of the white ball (lit from above, its intensity linear across
+// the blur circle there) stays as it was, and the steepest step of the image flattens.
+TEST(EventCamera, ALensOutOfFocusBlursTheBallsEdge) {
+  BallAppearance plain;
+  plain.print_albedo = plain.ball_albedo;
+  const BallMotion motion = FacingBall(Eigen::Vector3d::Zero());
+  const auto image = [&](double blur_px) {
+    EventCameraRenderer renderer(GcsCamera(), Noiseless(), plain, SceneLighting{}, 1);
+    std::vector<spin::Event> events;
+    renderer.Render(motion, ViewOf(GcsCamera(), blur_px), 0.0, 0.0, events);
+    return renderer.LogIntensity(motion, 0.0);
+  };
+  const std::vector<double> sharp = image(0.0);
+  const std::vector<double> blurred = image(16.0);
+  const EventCameraParams p;
+  const auto at = [&](const std::vector<double>& img, int x, int y) {
+    return img[static_cast<std::size_t>(y * p.crop_width + x)];
+  };
+  // The ball's image: 60 px in radius about the crop centre (159.5, 159.5).
+  const int row = 160;
+  const int outside = 160 + 60 + 3;
+  EXPECT_EQ(at(sharp, outside, row), at(sharp, 0, 0));  // the background
+  EXPECT_GT(at(blurred, outside, row), at(sharp, outside, row) + 0.5);
+  EXPECT_NEAR(at(blurred, 160, 130), at(sharp, 160, 130), 2e-3);
+  double steepest_sharp = 0.0, steepest_blurred = 0.0;
+  for (int x = 1; x < p.crop_width; ++x) {
+    steepest_sharp = std::max(steepest_sharp, std::abs(at(sharp, x, row) - at(sharp, x - 1, row)));
+    steepest_blurred =
+        std::max(steepest_blurred, std::abs(at(blurred, x, row) - at(blurred, x - 1, row)));
+  }
+  EXPECT_LT(steepest_blurred, 0.5 * steepest_sharp);
+}
+
 }  // namespace
 }  // namespace ace::sim

@@ -135,7 +135,7 @@ TEST(PerceptionCli, FilesWithoutWhatIsNeededAreRefusedByName) {
   EXPECT_NE(eval.status, 0);
   EXPECT_THAT(eval.err, HasSubstr("replay perception"));
   const ToolResult render =
-      RunTool(Datasets() + "sim run --shots 1 --render events --out " + plain.string());
+      RunTool(Datasets() + "sim run --shots 1 --render lidar --out " + plain.string());
   EXPECT_NE(render.status, 0);
   const ToolResult rig = RunTool(Datasets() +
                                  "--set sim.cameras.calibration=/nonexistent sim run "

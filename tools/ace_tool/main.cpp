@@ -154,8 +154,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"hold", "scripted"}));
   std::vector<std::string> run_render;
   run->add_option("--render", run_render,
-                  "sensors to render and record: cameras (the mask datagrams, /camera/<id>/mask)")
-      ->check(CLI::IsMember({"cameras"}));
+                  "sensors to render and record: cameras (the mask datagrams, /camera/<id>/mask), "
+                  "events (the GCS units' event cameras and commands, /gcs/<k>/events and "
+                  "/gcs/<k>/state)")
+      ->check(CLI::IsMember({"cameras", "events"}));
   CLI::App* stats = sim->add_subcommand("stats", "outcomes and sensor statistics of a sim log");
   std::string stats_file;
   stats->add_option("file", stats_file, "MCAP log written by sim run")->required();

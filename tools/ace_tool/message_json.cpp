@@ -7,6 +7,7 @@
 #include <CanDiagnostics.h>
 #include <Command.h>
 #include <FrameTiming.h>
+#include <GazeState.h>
 #include <RobotState.h>
 #include <SpinMeasurement.h>
 #include <TrackedBall.h>
@@ -111,6 +112,21 @@ nlohmann::json ToJson(const msgs::SpinMeasurement& m) {
           {"arrival_ns", m.arrival_ns()},
           {"episode", m.episode()},
           {"w", m.w()}};
+}
+
+nlohmann::json ToJson(const msgs::GazeState& m) {
+  return {{"stamp_ns", m.stamp_ns()},
+          {"unit", m.unit()},
+          {"name", m.name()},
+          {"mirror", m.mirror()},
+          {"focus", m.focus()},
+          {"command_mirror", m.command_mirror()},
+          {"command_focus", m.command_focus()},
+          {"command_rate", m.command_rate()},
+          {"tracking", m.tracking()},
+          {"within_limits", m.within_limits()},
+          {"tracking_error_px", m.tracking_error_px()},
+          {"blur_px", m.blur_px()}};
 }
 
 nlohmann::json ToJson(const msgs::TriangulatedBall& m) {
@@ -235,6 +251,7 @@ std::optional<nlohmann::json> DecodeMessageJson(std::string_view schema_name,
   if (schema_name == "ace::msgs::RobotState") return Decode<msgs::RobotState>(data);
   if (schema_name == "ace::msgs::CanDiagnostics") return Decode<msgs::CanDiagnostics>(data);
   if (schema_name == "ace::msgs::CommandResult") return Decode<msgs::CommandResult>(data);
+  if (schema_name == "ace::msgs::GazeState") return Decode<msgs::GazeState>(data);
   return std::nullopt;
 }
 

@@ -69,6 +69,11 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
     log.EnableCameraMasks(std::move(rig), config.cameras, config.joint_dynamics.command_period,
                           config.physics.ball.radius, config.world.robot, config.sim.seed);
   }
+  if (std::find(render.begin(), render.end(), "events") != render.end()) {
+    log.EnableGcsEvents(std::make_unique<sim::GcsEventCameras>(
+        config.gaze, config.event_cameras, config.physics, config.perception.pipeline.tracker,
+        simulator.world().period(), config.sim.ball_position.noise_std, config.sim.seed));
+  }
   core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
   std::map<std::string, std::size_t> outcomes;
   std::map<std::string, std::size_t> ends;
@@ -96,9 +101,10 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
   out << "\n mean reward:      "
       << Format("%.4f", count > 0 ? reward / static_cast<double>(count) : 0.0)
       << "\n simulated:        "
-      << Format("%.3f s of play in %.3f s wall time, with logging (%.0fx real time)", simulated,
+      << Format("%.3f s of play in %.3f s wall time, with logging (%.3gx real time)", simulated,
                 wall, wall > 0.0 ? simulated / wall : 0.0)
       << "\n log:              " << std::filesystem::absolute(output).string() << '\n';
+  if (log.gcs_events() > 0) out << " GCS events:       " << log.gcs_events() << '\n';
   return 0;
 }
 

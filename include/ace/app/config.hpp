@@ -19,6 +19,7 @@
 #include "ace/robot/joint_limits.hpp"
 #include "ace/sim/camera_masks.hpp"
 #include "ace/sim/episode.hpp"
+#include "ace/sim/gcs_event_cameras.hpp"
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
 #include "ace/spin/gaze.hpp"
@@ -45,6 +46,7 @@ struct AceConfig {
   sim::ShotSamplingConfig shots;
   sim::SimConfig world;                   // the simulated robot, episodes, rewards, scripted robot
   sim::CameraMasksConfig cameras;         // the simulated rig's masks (sim run --render cameras)
+  sim::EventCamerasConfig event_cameras;  // the GCS event cameras (sim run --render events)
   perception::PlacementConfig placement;  // ace-tool calib place
   perception::PerceptionConfig perception;  // the rig and the ball pipeline
   spin::GazeConfig gaze;                    // the gaze-control units

@@ -1,7 +1,8 @@
 // The simulator's MCAP log (`ace-tool sim run`): ground truth on /truth/ball, /truth/robot and
 // /truth/events, measurements on /sensors/ball_position and /sensors/spin, optionally the
-// cameras' mask datagrams on /camera/<id>/mask, and the resolved configuration as metadata. Topics
-// and fields are listed in docs/logs.md.
+// cameras' mask datagrams on /camera/<id>/mask and the GCS units' events and commands on
+// /gcs/<k>/events and /gcs/<k>/state, and the resolved configuration as metadata. Topics and
+// fields are listed in docs/logs.md.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +17,8 @@
 #include "ace/io/mcap_writer.hpp"
 #include "ace/sim/camera_masks.hpp"
 #include "ace/sim/episode.hpp"
+#include "ace/sim/gcs_event_cameras.hpp"
+#include "ace/spin/evt3.hpp"
 
 namespace ace::app {
 
@@ -27,6 +30,12 @@ inline constexpr std::string_view kSpinTopic = "/sensors/spin";
 // `/camera/<id>/mask`: one camera's mask datagrams, raw (docs/protocols.md), without a schema.
 inline constexpr std::string_view kCameraMaskEncoding = "ace.mask.v1";
 std::string CameraMaskTopic(int camera_id);
+// `/gcs/<k>/events`: GCS unit k's event camera, EVT 3.0 words (docs/protocols.md), without a
+// schema; the messages of one topic are one stream (decode them in order, as one).
+inline constexpr std::string_view kGcsEventsEncoding = "ace.evt3";
+std::string GcsEventsTopic(std::size_t unit);
+// `/gcs/<k>/state`: ace::msgs::GazeState at each of unit k's commands.
+std::string GcsStateTopic(std::size_t unit);
 
 // Records everything the simulator reports. Truth and events are logged at their time, the
 // measurements at their arrival time (publish time: capture time).
@@ -55,6 +64,14 @@ class SimLogWriter : public sim::EpisodeObserver {
                          const sim::CameraMasksConfig& config, double command_period,
                          double ball_radius, const sim::WorldRobotConfig& robot,
                          std::uint64_t seed);
+
+  // From now on, runs the GCS units on the measurements this log records (`cameras`, started
+  // at the next truth) and records each unit's events, one message per simulation step (log
+  // time its end, publish time its start), and its commands.
+  void EnableGcsEvents(std::unique_ptr<sim::GcsEventCameras> cameras);
+
+  // Events recorded so far, of every unit.
+  std::uint64_t gcs_events() const { return gcs_ ? gcs_->events : 0; }
 
   void Close() {
     FlushMasks(std::nullopt);
@@ -93,6 +110,19 @@ class SimLogWriter : public sim::EpisodeObserver {
     std::deque<Pending> pending;  // rendered, written once the log reaches their arrival
   };
   std::optional<CameraMasks> masks_;
+
+  struct GcsEvents {
+    std::unique_ptr<sim::GcsEventCameras> cameras;
+    std::vector<spin::Evt3Encoder> encoders;
+    std::vector<std::uint16_t> event_channels;
+    std::vector<std::uint16_t> state_channels;
+    std::vector<sim::GcsUnitStep> steps;
+    std::vector<std::uint8_t> words;
+    double t = 0.0;  // of the last step
+    std::uint64_t events = 0;
+  };
+  std::optional<GcsEvents> gcs_;
+  void RecordGcs(double t, const physics::BallState& ball);
   void RecordMasks(double t, const physics::BallState& ball, const sim::RobotState& robot);
   // Writes the pending datagrams that arrived by `log_time` (all of them without it).
   void FlushMasks(std::optional<std::uint64_t> log_time);

@@ -5,8 +5,8 @@
 // log-intensity contrast-threshold model of ESIM and v2e, with per-pixel thresholds, a
 // refractory period and background noise. docs/spin.md gives the model and its parameters.
 //
-// Not yet here (docs/spin.md): the mirrors and the tunable lens (the camera's pose is fixed
-// per renderer), defocus, and the renderer's place in `ace-tool sim run`.
+// The camera may move between calls (a GCS's virtual camera as its mirrors turn: CameraView),
+// and its lens may be out of focus (the blur circle, sampled by seven rays per pixel).
 #pragma once
 
 #include <cstdint>
@@ -104,13 +104,24 @@ perception::CameraCalibration StraightOnGcsCamera(const Eigen::Vector3d& target,
                                                   double focal_px,
                                                   spin::SensorGeometry sensor = {});
 
+// Where the camera is and how sharp it sees: its pose in the world and the diameter of the
+// defocus blur circle (spin::DefocusBlurPx; 0: in focus).
+struct CameraView {
+  Eigen::Matrix3d world_from_camera = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // world [m]
+  double blur_px = 0.0;                              // [px]
+};
+// The view of a calibrated camera (its extrinsics), with a blur.
+CameraView ViewOf(const perception::CameraCalibration& camera, double blur_px = 0.0);
+
 // Renders one GCS camera's events, window after window of one continuous stream: each pixel
 // keeps its reference level, its last event time and its thresholds between calls. Not
 // thread-safe. Event times are microseconds of the simulation's clock (t = 0 is 0 us).
 class EventCameraRenderer {
  public:
-  // `camera` is the camera's calibration on the full sensor (its size must be the sensor's);
-  // throws std::invalid_argument for a crop off the sensor or parameters out of range.
+  // `camera` is the camera's calibration on the full sensor (its size must be the sensor's): its
+  // intrinsics for good, its pose the view until Render is given another. Throws
+  // std::invalid_argument for a crop off the sensor or parameters out of range.
   EventCameraRenderer(const perception::CameraCalibration& camera, const EventCameraParams& params,
                       const BallAppearance& appearance, const SceneLighting& lighting,
                       std::uint64_t seed);
@@ -121,8 +132,14 @@ class EventCameraRenderer {
   // continue where the previous one ended (std::invalid_argument otherwise).
   void Render(const BallMotion& motion, double t_begin, double t_end,
               std::vector<spin::Event>& out);
+  // The same with the camera moving: from the view the previous call ended at (the first call:
+  // `view_at_end` throughout) to `view_at_end` at t_end, its centre and blur linearly, its
+  // rotation by slerp. Keep each call short against the mirrors' motion (a GCS command period).
+  void Render(const BallMotion& motion, const CameraView& view_at_end, double t_begin, double t_end,
+              std::vector<spin::Event>& out);
 
-  // The crop's log intensity at time t, row-major (for tests and pictures).
+  // The crop's log intensity at time t seen from the current view, row-major (for tests and
+  // pictures).
   std::vector<double> LogIntensity(const BallMotion& motion, double t) const;
 
   std::uint64_t steps() const { return steps_; }
@@ -134,14 +151,40 @@ class EventCameraRenderer {
     double v = 0.0;
     double radius = -1.0;  // < 0: not in front of the camera
   };
-  Disc ImageDisc(const Eigen::Vector3d& centre) const;
-  double PixelLogIntensity(std::size_t pixel, const Eigen::Vector3d& centre,
-                           const Eigen::Matrix3d& world_to_ball) const;
-  double StepSeconds(const BallMotion& motion, double t) const;
+  // The scene at one instant in the camera's frame: the ball's centre, the rotation from the
+  // camera's frame to the ball's, the light, the blur.
+  struct Scene {
+    Eigen::Vector3d centre;
+    Eigen::Matrix3d ball_from_camera;
+    Eigen::Vector3d toward_light;
+    double blur_px = 0.0;
+  };
+  // The camera over one call: from one view to the next.
+  class CameraPath {
+   public:
+    CameraPath(const CameraView& begin, const CameraView& end, double t_begin, double t_end);
+    CameraView At(double t) const;
+    Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  // world [rad/s]
+    Eigen::Vector3d centre_velocity = Eigen::Vector3d::Zero();   // world [m/s]
+
+   private:
+    CameraView begin_, end_;
+    Eigen::Quaterniond q_begin_, q_end_;
+    double t_begin_ = 0.0;
+    double duration_ = 0.0;
+  };
+  Scene SceneAt(const BallMotion& motion, const CameraView& view, double t) const;
+  Disc ImageDisc(const Scene& scene) const;
+  double RayIntensity(const Eigen::Vector3d& ray, const Scene& scene) const;  // linear
+  double PixelLogIntensity(std::size_t pixel, const Scene& scene) const;
+  double BlurredLogIntensity(const Eigen::Vector3d& ray, const Scene& scene) const;
+  // The longest step at time t: no point of the ball's image moves more than max_step_pixels.
+  double StepSeconds(const BallMotion& motion, const CameraPath& path, double t) const;
   void Emit(std::size_t pixel, double t_us, std::uint8_t polarity,
             std::vector<spin::Event>& step_events);
 
-  perception::CameraModel camera_;
+  perception::CameraModel intrinsics_;  // the camera at the origin of its own frame
+  CameraView view_;                     // where the last call ended
   EventCameraParams params_;
   BallAppearance appearance_;
   PrintedFace face_;
@@ -149,7 +192,7 @@ class EventCameraRenderer {
   core::Rng rng_;
   double focal_px_ = 0.0;
   double log_background_ = 0.0;
-  std::vector<Eigen::Vector3d> rays_;  // per crop pixel, world, unit
+  std::vector<Eigen::Vector3d> rays_;  // per crop pixel, camera frame, unit
   std::vector<double> level_;          // per pixel: log intensity at the last sample
   std::vector<double> reference_;      // per pixel: the level of its last event
   std::vector<double> on_threshold_;
