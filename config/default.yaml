@@ -197,6 +197,18 @@ perception:
     max_evaluations: 6000  # CMA-ES budget
     seed: 1
 
+spin:                      # spin from the GCS events: CMax windows and fusion (docs/spin.md, replay and evaluation)
+  window: 0.010            # a CMax window's length [s]
+  period: 0.005            # one window per view every [s]
+  start_max_age: 0.1       # CMax starts from the view's previous estimate, else the fast one, at most this old [s]
+  centre:                  # the ball's centre across the line of sight, refined from the window's events
+    refine: true           # false: the tracker's centre as it is
+    limb_sigma: 1.0        # how far an event may sit outside the ball's limb by chance [px]
+    outlier_distance: 0.003  # events farther outside the limb do not count [m]
+  fusion:
+    max_age: 0.03          # an estimate whose window ended longer ago is stale [s]
+    cmax_max_sigma: 10.0   # CMax counts once its least certain direction's sigma is at most this [rad/s]
+
 gcs:                       # gaze control: the three event cameras' mirrors and lenses (docs/spin.md)
   rate_hz: 500.0           # commands per second to each unit [Hz]
   home_point: [1.6, 0.0, 1.0]  # where the units look without a track: the opponent's strike [m]

@@ -31,7 +31,7 @@ add_library(ace_tool_commands STATIC ace_tool/json_input.cpp ace_tool/physics_co
             ace_tool/sim_command.cpp ace_tool/qp_command.cpp
             ace_tool/plan_command.cpp ace_tool/calib_command.cpp
             ace_tool/perception_command.cpp ace_tool/dds_command.cpp
-            ace_tool/events_command.cpp)
+            ace_tool/events_command.cpp ace_tool/spin_command.cpp)
 target_include_directories(ace_tool_commands PUBLIC ace_tool)
 target_link_libraries(ace_tool_commands PUBLIC ace_app ace_control ace_spin nlohmann_json::nlohmann_json
                       PRIVATE ace_build_flags)

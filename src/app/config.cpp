@@ -72,6 +72,7 @@ AceConfig ParseAceConfig(const core::ConfigDocument& document) {
   perception.ExpectNoOtherKeys();
   config.log = ParseLogOptions(root.Child("log"));
   config.gaze = spin::ParseGazeConfig(root.Child("gcs"));
+  config.spin = spin::ParseSpinConfig(root.Child("spin"));
   config.demo = ParseDemoConfig(root.Child("demo"));
   config.daemon = ParseDaemonConfig(root.Child("daemon"), config.joint_dynamics);
   root.ExpectNoOtherKeys();

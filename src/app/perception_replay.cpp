@@ -72,12 +72,6 @@ PerceptionReplayReport ReplayPerception(const std::filesystem::path& in,
   return report;
 }
 
-namespace {
-
-Eigen::Vector3d FromArray(const std::array<double, 3>& a) {
-  return {a[0], a[1], a[2]};
-}
-
 ErrorSummary Summarise(std::vector<double> errors) {
   ErrorSummary s;
   s.count = errors.size();
@@ -90,6 +84,12 @@ ErrorSummary Summarise(std::vector<double> errors) {
   s.median = errors[errors.size() / 2];
   s.p99 = errors[std::min(errors.size() - 1, errors.size() * 99 / 100)];
   return s;
+}
+
+namespace {
+
+Eigen::Vector3d FromArray(const std::array<double, 3>& a) {
+  return {a[0], a[1], a[2]};
 }
 
 bool InVolume(const Eigen::Vector3d& p) {

@@ -5,7 +5,7 @@ find_package(fastrtps REQUIRED)
 
 set(ace_msgs_idl BallState BallContact TruthBall TruthRobot TruthEvent BallPositionMeasurement
                   SpinMeasurement TriangulatedBall TrackedBall FrameTiming RobotState
-                  CanDiagnostics Command GazeState)
+                  CanDiagnostics Command GazeState SpinEstimate SpinTiming)
 set(gen_dir ${CMAKE_BINARY_DIR}/generated/ace/msgs)
 file(MAKE_DIRECTORY ${gen_dir})
 

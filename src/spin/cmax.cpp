@@ -375,7 +375,9 @@ bool CmaxEstimator::TimeOrdered(const CmaxWindow& window) {
 CmaxPoints CmaxEstimator::Sample(const CmaxWindow& window, double half_length,
                                  std::size_t max_events, bool time_ordered) const {
   CmaxPoints points;
-  const std::size_t n = std::min(window.rays.size(), window.times.size());
+  const bool moving = !window.origins.empty();
+  const std::size_t n = std::min({window.rays.size(), window.times.size(),
+                                  moving ? window.origins.size() : window.rays.size()});
   const auto in_stage = [&](std::size_t k) {
     return std::abs(window.times[k] - window.t_ref) <= half_length;  // false for NaN
   };
@@ -414,14 +416,15 @@ CmaxPoints CmaxEstimator::Sample(const CmaxWindow& window, double half_length,
       ++points.off_ball;
       continue;
     }
-    const Eigen::Vector3d oc = centre - window.camera_centre;
+    const Eigen::Vector3d& origin = moving ? window.origins[k] : window.camera_centre;
+    const Eigen::Vector3d oc = centre - origin;
     const double b = d.dot(oc);
     const double discriminant = b * b - (oc.squaredNorm() - r * r);
-    if (discriminant < 0.0 || b <= 0.0) {
+    if (discriminant < 0.0 || b <= 0.0 || !oc.allFinite()) {
       ++points.off_ball;
       continue;
     }
-    const Eigen::Vector3d hit = window.camera_centre + d * (b - std::sqrt(discriminant));
+    const Eigen::Vector3d hit = origin + d * (b - std::sqrt(discriminant));
     points.surface.push_back((hit - centre).normalized());
     points.dt.push_back(dt);
   }

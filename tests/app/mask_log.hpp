@@ -1,11 +1,14 @@
-// A simulator log with every camera's mask datagrams, as `ace-tool sim run --render cameras`
-// records it: the input of the perception and controller replay tests; and a log's messages by
-// topic, to compare their outputs.
+// Simulator logs as `ace-tool sim run --render cameras` (every camera's mask datagrams: the input
+// of the perception and controller replay tests) and `--render events` (the GCS units' events
+// and commands: the spin replay's) record them; and a log's messages by topic, to compare
+// outputs.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -36,6 +39,26 @@ inline void RecordMaskLog(const app::AceConfig& config, std::size_t episodes,
   for (std::size_t i = 0; i < episodes; ++i)
     simulator.RunEpisode(sampler.Sample(rng), striker, &log);
   log.Close();
+}
+
+// `episodes` episodes of the robot holding its ready pose, with the GCS units of
+// `config.gaze` (trim its systems for a faster log) rendering their events, as `ace-tool sim
+// run --render events` records them. Returns the events written.
+inline std::uint64_t RecordGcsEventLog(const app::AceConfig& config, std::size_t episodes,
+                                       const std::filesystem::path& path) {
+  sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits, config.sim,
+                           config.world);
+  const sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());
+  sim::HoldController hold(simulator.world());
+  app::SimLogWriter log(path, config.log, config.resolved_yaml);
+  log.EnableGcsEvents(std::make_unique<sim::GcsEventCameras>(
+      config.gaze, config.event_cameras, config.physics, config.perception.pipeline.tracker,
+      simulator.world().period(), config.sim.ball_position.noise_std, config.sim.seed));
+  core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
+  for (std::size_t i = 0; i < episodes; ++i)
+    simulator.RunEpisode(sampler.Sample(rng), hold, &log);
+  log.Close();
+  return log.gcs_events();
 }
 
 // Every message's bytes by topic.

@@ -18,6 +18,7 @@
 #include "ace/app/sim_stats.hpp"
 #include "ace/io/mcap_reader.hpp"
 #include "ace/spin/evt3.hpp"
+#include "mask_log.hpp"
 #include "source_tree.hpp"
 #include "test_scale.hpp"
 
@@ -95,25 +96,10 @@ TEST(SimLog, TheGcsUnitsEventsDecodeAsOneStreamPerUnitAndRepeatByteForByte) {
   AceConfig config =
       LoadAceConfig(std::nullopt, SourceTreePaths({"sim.episode.max_duration=0.06"}));
   config.gaze.systems.resize(1);
-  const auto record = [&](const std::filesystem::path& path) {
-    sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits, config.sim,
-                             config.world);
-    const sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());
-    sim::HoldController hold(simulator.world());
-    SimLogWriter log(path, config.log, config.resolved_yaml);
-    log.EnableGcsEvents(std::make_unique<sim::GcsEventCameras>(
-        config.gaze, config.event_cameras, config.physics, config.perception.pipeline.tracker,
-        simulator.world().period(), config.sim.ball_position.noise_std, config.sim.seed));
-    core::Rng rng = core::Rng(config.sim.seed).Fork(sim::kShotSamplingStream);
-    for (int i = 0; i < 2; ++i)
-      simulator.RunEpisode(sampler.Sample(rng), hold, &log);
-    log.Close();
-    return log.gcs_events();
-  };
   const auto a = TempPath("gcs_a.mcap");
   const auto b = TempPath("gcs_b.mcap");
-  const std::uint64_t events = record(a);
-  EXPECT_EQ(record(b), events);
+  const std::uint64_t events = test::RecordGcsEventLog(config, 2, a);
+  EXPECT_EQ(test::RecordGcsEventLog(config, 2, b), events);
   EXPECT_EQ(Bytes(a), Bytes(b));
   EXPECT_GT(events, 10000u);
 

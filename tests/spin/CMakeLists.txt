@@ -1,1 +1,1 @@
-ace_add_tests(spin SOURCES evt3_test.cpp raw_file_test.cpp time_surface_test.cpp cmax_test.cpp cmax_worker_test.cpp spin_fusion_test.cpp gaze_test.cpp gcs_link_test.cpp no_allocation_test.cpp DEPS ace_spin ace_core ace_physics ace_perception ace_test_fixtures)
+ace_add_tests(spin SOURCES evt3_test.cpp raw_file_test.cpp time_surface_test.cpp cmax_test.cpp cmax_worker_test.cpp ball_centre_test.cpp spin_fusion_test.cpp gaze_test.cpp gcs_link_test.cpp no_allocation_test.cpp DEPS ace_spin ace_core ace_physics ace_perception ace_test_fixtures)

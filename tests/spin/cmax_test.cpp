@@ -46,6 +46,23 @@ TEST(Cmax, TheBallsCentreMovesWithItsVelocity) {
   EXPECT_NEAR(points.dt[0], 0.01, 1e-12);
 }
 
+TEST(Cmax, EachRayMayStartFromItsOwnOrigin) {
+  CmaxWindow window = BallAhead();
+  // The camera moved 2 cm to the right between the two events: the same direction meets the
+  // ball's centre line from the first origin, its left limb's neighbourhood from the second.
+  window.rays = {Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitY()};
+  window.times = {0.0, 0.0};
+  window.origins = {Eigen::Vector3d::Zero(), Eigen::Vector3d(0.019, 0.0, 0.0)};
+  window.camera_centre = Eigen::Vector3d(5.0, 0.0, 0.0);  // not used with origins
+  const CmaxPoints points = CmaxEstimator().Prepare(window);
+  ASSERT_EQ(points.surface.size(), 2u);
+  EXPECT_TRUE(points.surface[0].isApprox(-Eigen::Vector3d::UnitY(), 1e-12));
+  EXPECT_GT(points.surface[1].x(), 0.9);
+  // Fewer origins than rays: the rays without one are not used.
+  window.origins.pop_back();
+  EXPECT_EQ(CmaxEstimator().Prepare(window).surface.size(), 1u);
+}
+
 TEST(Cmax, TooFewEventsGiveNoEstimate) {
   CmaxWindow window = BallAhead();
   for (int i = 0; i < 50; ++i) {

@@ -1,7 +1,7 @@
 # Runs the real ace-tool binary as a user would, through a shell.
 ace_add_tests(tools SOURCES physics_cli_test.cpp log_cli_test.cpp sim_cli_test.cpp qp_cli_test.cpp
               plan_cli_test.cpp calib_cli_test.cpp perception_cli_test.cpp controller_cli_test.cpp
-              events_cli_test.cpp
+              events_cli_test.cpp spin_cli_test.cpp
               DEPS ace_physics ace_sim ace_io ace_msgs ace_spin ace_test_fixtures
               nlohmann_json::nlohmann_json opencv_core)
 add_dependencies(ace_tools_tests ace-tool ace-controller)

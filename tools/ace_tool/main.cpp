@@ -21,6 +21,7 @@
 #include "plan_command.hpp"
 #include "qp_command.hpp"
 #include "sim_command.hpp"
+#include "spin_command.hpp"
 
 namespace {
 
@@ -191,6 +192,10 @@ int main(int argc, char** argv) {
       ->add_option("--drop-cameras", replay_drop,
                    "camera ids whose masks are left out (failed cameras)")
       ->delimiter(',');
+  CLI::App* replay_spin = replay->add_subcommand(
+      "spin", "GCS events -> CMax per view (/spin/view/<k>) and fused (/spin/fused)");
+  replay_spin->add_option("--log", replay_in, "MCAP log with /gcs/<k>/events")->required();
+  replay_spin->add_option("--out", replay_out, "MCAP log to write")->required();
   CLI::App* replay_diff = replay->add_subcommand(
       "diff", "the first difference between two MCAP logs (exit 1 when they differ)");
   std::string diff_a, diff_b;
@@ -213,6 +218,15 @@ int main(int argc, char** argv) {
   std::uint32_t eval_converged = 10;
   eval_perception->add_option("--converged", eval_converged,
                               "tracked states count from this many points into a track");
+
+  CLI::App* eval_spin =
+      eval->add_subcommand("spin", "magnitude and axis errors, latency, GCS tracking error");
+  eval_spin->add_option("file", eval_file, "MCAP log written by replay spin")->required();
+  double eval_min_spin = 5.0;
+  eval_spin
+      ->add_option("--min-spin-rps", eval_min_spin,
+                   "estimates of a slower true spin are left out of the errors [rps]")
+      ->capture_default_str();
 
   CLI::App* calib = cli.add_subcommand("calib", "camera rig calibration");
   calib->require_subcommand(1);
@@ -264,6 +278,8 @@ int main(int argc, char** argv) {
     if (*replay_perception)
       return tool::RunReplayPerception(resolved, replay_in, replay_out,
                                        {replay_drop.begin(), replay_drop.end()}, std::cout);
+    if (*replay_spin) return tool::RunReplaySpin(resolved, replay_in, replay_out, std::cout);
+    if (*eval_spin) return tool::RunEvalSpin(eval_file, eval_min_spin, std::cout);
     if (*replay_diff)
       return tool::RunReplayDiff(diff_a, diff_b, {diff_ignore.begin(), diff_ignore.end()},
                                  std::cout);

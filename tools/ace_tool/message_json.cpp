@@ -9,7 +9,9 @@
 #include <FrameTiming.h>
 #include <GazeState.h>
 #include <RobotState.h>
+#include <SpinEstimate.h>
 #include <SpinMeasurement.h>
+#include <SpinTiming.h>
 #include <TrackedBall.h>
 #include <TriangulatedBall.h>
 #include <TruthBall.h>
@@ -127,6 +129,29 @@ nlohmann::json ToJson(const msgs::GazeState& m) {
           {"within_limits", m.within_limits()},
           {"tracking_error_px", m.tracking_error_px()},
           {"blur_px", m.blur_px()}};
+}
+
+nlohmann::json ToJson(const msgs::SpinEstimate& m) {
+  return {{"stamp_ns", m.stamp_ns()},
+          {"window_begin_ns", m.window_begin_ns()},
+          {"window_end_ns", m.window_end_ns()},
+          {"available_ns", m.available_ns()},
+          {"view", m.view()},
+          {"source", m.source()},
+          {"status", m.status()},
+          {"w", m.w()},
+          {"covariance", m.covariance()},
+          {"events", m.events()},
+          {"events_used", m.events_used()},
+          {"iterations", m.iterations()},
+          {"contrast_gain", m.contrast_gain()},
+          {"ball_p", m.ball_p()}};
+}
+
+nlohmann::json ToJson(const msgs::SpinTiming& m) {
+  return {{"window_end_ns", m.window_end_ns()},
+          {"view", m.view()},
+          {"processing_ns", m.processing_ns()}};
 }
 
 nlohmann::json ToJson(const msgs::TriangulatedBall& m) {
@@ -252,6 +277,8 @@ std::optional<nlohmann::json> DecodeMessageJson(std::string_view schema_name,
   if (schema_name == "ace::msgs::CanDiagnostics") return Decode<msgs::CanDiagnostics>(data);
   if (schema_name == "ace::msgs::CommandResult") return Decode<msgs::CommandResult>(data);
   if (schema_name == "ace::msgs::GazeState") return Decode<msgs::GazeState>(data);
+  if (schema_name == "ace::msgs::SpinEstimate") return Decode<msgs::SpinEstimate>(data);
+  if (schema_name == "ace::msgs::SpinTiming") return Decode<msgs::SpinTiming>(data);
   return std::nullopt;
 }
 

@@ -8,16 +8,13 @@
 #include "ace/app/perception_replay.hpp"
 
 namespace ace::tool {
-namespace {
 
-nlohmann::json ToJson(const app::ErrorSummary& s, double scale) {
+nlohmann::json SummaryJson(const app::ErrorSummary& s, double scale) {
   return {{"count", s.count},
           {"rms", s.rms * scale},
           {"median", s.median * scale},
           {"p99", s.p99 * scale}};
 }
-
-}  // namespace
 
 int RunReplayPerception(const app::AceConfig& config, const std::filesystem::path& in,
                         const std::filesystem::path& out_file, const std::set<int>& dropped,
@@ -75,19 +72,19 @@ int RunEvalPerception(const std::filesystem::path& replayed, double plane_x, dou
                                            : 0.0;
   nlohmann::json j = {
       {"file", replayed.string()},
-      {"point_error_mm", ToJson(e.point_error, 1e3)},
-      {"position_error_mm", ToJson(e.position_error, 1e3)},
-      {"velocity_error_m_s", ToJson(e.velocity_error, 1.0)},
+      {"point_error_mm", SummaryJson(e.point_error, 1e3)},
+      {"position_error_mm", SummaryJson(e.position_error, 1e3)},
+      {"velocity_error_m_s", SummaryJson(e.velocity_error, 1.0)},
       {"hitting_plane",
        {{"x", plane_x},
         {"band", plane_band},
         {"converged_after", converged_after},
-        {"position_error_mm", ToJson(e.plane_position_error, 1e3)},
-        {"velocity_error_m_s", ToJson(e.plane_velocity_error, 1.0)}}},
+        {"position_error_mm", SummaryJson(e.plane_position_error, 1e3)},
+        {"velocity_error_m_s", SummaryJson(e.plane_velocity_error, 1.0)}}},
       {"frames_in_view", e.frames_in_view},
       {"frames_detected", e.frames_detected},
       {"detection_rate", rate},
-      {"processing_us", ToJson(e.processing, 1e6)},
+      {"processing_us", SummaryJson(e.processing, 1e6)},
   };
   out << j.dump() << '\n';
   return e.frames_detected > 0 ? 0 : 1;

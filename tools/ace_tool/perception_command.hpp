@@ -8,9 +8,15 @@
 #include <iosfwd>
 #include <set>
 
+#include <nlohmann/json.hpp>
+
 #include "ace/app/config.hpp"
+#include "ace/app/perception_replay.hpp"
 
 namespace ace::tool {
+
+// {"count", "rms", "median", "p99"}, the values times `scale` (a unit's conversion).
+nlohmann::json SummaryJson(const app::ErrorSummary& s, double scale);
 
 // Replays and prints one JSON object: datagrams, frames, triangulation statuses, track updates
 // and the assembler's refusals by reason.

@@ -23,6 +23,7 @@
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
 #include "ace/spin/gaze.hpp"
+#include "ace/spin/spin_config.hpp"
 
 namespace ace::app {
 
@@ -50,6 +51,7 @@ struct AceConfig {
   perception::PlacementConfig placement;  // ace-tool calib place
   perception::PerceptionConfig perception;  // the rig and the ball pipeline
   spin::GazeConfig gaze;                    // the gaze-control units
+  spin::SpinConfig spin;                    // CMax windows and fusion
   io::McapWriterOptions log;
   DemoConfig demo;
   DaemonConfig daemon;        // ace-controller

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <set>
 #include <string_view>
+#include <vector>
 
 #include "ace/app/config.hpp"
 #include "ace/app/perception_stage.hpp"
@@ -45,6 +46,7 @@ struct ErrorSummary {
   double median = 0.0;
   double p99 = 0.0;
 };
+ErrorSummary Summarise(std::vector<double> errors);
 
 struct PerceptionEvaluation {
   ErrorSummary point_error;           // |ball_3d - truth p| [m]

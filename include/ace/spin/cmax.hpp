@@ -63,6 +63,9 @@ struct CmaxWindow {
   Eigen::Vector3d ball_velocity = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3d> rays;
   std::vector<double> times;  // [s], one per ray
+  // Where each ray starts, when the camera moves over the window (a GCS's virtual camera moves by
+  // millimetres as its mirrors turn); empty: every ray starts at camera_centre.
+  std::vector<Eigen::Vector3d> origins;
 };
 
 enum class CmaxStatus : std::uint8_t {

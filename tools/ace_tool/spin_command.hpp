@@ -1,0 +1,24 @@
+// `ace-tool replay spin --log IN.mcap --out OUT.mcap` and `ace-tool eval spin OUT.mcap`: spin
+// estimation on recorded GCS events, and its errors against the simulator's truth
+// (app/spin_replay.hpp).
+#pragma once
+
+#include <filesystem>
+#include <iosfwd>
+
+#include "ace/app/config.hpp"
+
+namespace ace::tool {
+
+// Replays and prints one JSON object: views, events, windows by status, fused outputs, and each
+// view's decoder counters. Exit status 1 when no window gave an estimate.
+int RunReplaySpin(const app::AceConfig& config, const std::filesystem::path& in,
+                  const std::filesystem::path& out_file, std::ostream& out);
+
+// Prints one JSON object: per view and fused, the magnitude error [%] and axis error [deg]
+// (count, RMS, median, p99) of the estimates, how many were left out and why; the windows by
+// status; the latency from a window's end to its estimate and the processing time [ms]; each
+// unit's tracking error [px] and the fraction within 20 px. Exit status 1 without an estimate.
+int RunEvalSpin(const std::filesystem::path& replayed, double min_spin_rps, std::ostream& out);
+
+}  // namespace ace::tool
