@@ -26,6 +26,7 @@
 #include "ace/io/mcap_writer.hpp"
 #include "ace/msgs/cdr.hpp"
 #include "ace/perception/ball_tracker.hpp"
+#include "ace/physics/predictor.hpp"
 #include "ace/spin/ball_centre.hpp"
 #include "ace/spin/cmax.hpp"
 #include "ace/spin/gaze.hpp"
@@ -79,9 +80,10 @@ struct View {
   std::deque<OpticsSample> optics;    // by time
   std::int64_t events_until_ns = -1;  // the log time of the latest events message
   bool seen = false;                  // any events message
-  // The view's last estimate, to start the next window's CMax from.
+  // The view's last estimate with the ball's state then, to start the next window's CMax from.
   bool have_previous = false;
-  Eigen::Vector3d previous_w = Eigen::Vector3d::Zero();
+  physics::BallState previous;  // at previous_t_ref, w the estimate
+  double previous_t_ref = 0.0;
   std::int64_t previous_end_ns = 0;
   std::uint16_t channel = 0;
 };
@@ -141,6 +143,7 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
   }
 
   perception::BallTracker tracker(config.physics, config.perception.pipeline.tracker);
+  const physics::BallPredictor predictor(config.physics);
   const double position_variance =
       config.sim.ball_position.noise_std * config.sim.ball_position.noise_std;
   spin::CmaxConfig cmax_config = sc.cmax;
@@ -197,7 +200,12 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
       Eigen::Vector3d start = Eigen::Vector3d::Zero();
       bool have_start = false;
       if (v.have_previous && end - v.previous_end_ns <= start_max_age_ns) {
-        start = v.previous_w;
+        // The previous estimate flown on to this window: through a bounce the contact model
+        // turns it into the spin after it (a pre-bounce start would lead CMax astray).
+        physics::BallState flown = v.previous;
+        double t = v.previous_t_ref;
+        predictor.Advance(flown, t, t_ref, nullptr);
+        start = flown.w.allFinite() ? flown.w : v.previous.w;
         have_start = true;
       } else if (have_fast && end - fast_capture_ns <= start_max_age_ns) {
         start = fast_w;
@@ -245,7 +253,8 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
       ++report.statuses[status];
       if (status == "ok") {
         v.have_previous = true;
-        v.previous_w = result.w;
+        v.previous = physics::BallState{window.ball_centre, ball.v, result.w};
+        v.previous_t_ref = t_ref;
         v.previous_end_ns = end;
         spin::SpinEstimate estimate;
         estimate.source = spin::SpinSource::kCmax;

@@ -28,13 +28,6 @@ std::string Shots(int release) {
   return std::to_string(test::kSweepDivisor > 1 ? std::max(1, release / 3) : release);
 }
 
-std::string Datasets() {
-  std::string args;
-  for (const std::string& assignment : SourceTreeDataPaths())
-    args += "--set " + assignment + " ";
-  return args;
-}
-
 TEST(PerceptionCli, RecordReplayAndEvaluate) {
   const auto log = TestDir() / "cameras.mcap";
   const auto replayed = TestDir() / "replayed.mcap";

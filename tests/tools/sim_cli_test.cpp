@@ -15,14 +15,6 @@
 namespace ace::test {
 namespace {
 
-// The tool resolves data paths against the working directory; tests run elsewhere.
-std::string Datasets() {
-  std::string args;
-  for (const std::string& assignment : SourceTreeDataPaths())
-    args += "--set " + assignment + " ";
-  return args;
-}
-
 TEST(SimCli, ShotsAreValidCsvAndReproducible) {
   const ToolResult first = RunTool(Datasets() + "sim shots --n 50 --seed 11");
   ASSERT_EQ(first.status, 0) << first.err;

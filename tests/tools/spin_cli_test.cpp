@@ -17,13 +17,6 @@ namespace {
 
 using ::testing::HasSubstr;
 
-std::string Datasets() {
-  std::string args;
-  for (const std::string& assignment : SourceTreeDataPaths())
-    args += "--set " + assignment + " ";
-  return args;
-}
-
 TEST(SpinCli, RecordReplayAndEvaluate) {
   if (test::kSweepDivisor > 1)
     GTEST_SKIP() << "the renderer takes minutes under the sanitizers: the Release build runs it";

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <string>
 
+#include "source_tree.hpp"
+
 namespace ace::test {
 
 struct ToolResult {
@@ -51,6 +53,15 @@ inline ToolResult RunBinary(const std::string& binary, const std::string& args,
 
 inline ToolResult RunTool(const std::string& args, const std::string& input = "") {
   return RunBinary("ace-tool", args, input);
+}
+
+// `--set` arguments for the configuration's data paths: the tool resolves them against the
+// working directory, and tests run elsewhere.
+inline std::string Datasets() {
+  std::string args;
+  for (const std::string& assignment : SourceTreeDataPaths())
+    args += "--set " + assignment + " ";
+  return args;
 }
 
 }  // namespace ace::test
