@@ -59,7 +59,9 @@ int GcsUnitOf(const std::string& topic, std::string_view leaf) {
       topic.compare(topic.size() - suffix.size(), suffix.size(), suffix) != 0)
     return -1;
   const std::string k = topic.substr(prefix.size(), topic.size() - prefix.size() - suffix.size());
-  if (k.empty() || k.size() > 2 || !std::all_of(k.begin(), k.end(), ::isdigit)) return -1;
+  if (k.empty() || k.size() > 2 ||
+      !std::all_of(k.begin(), k.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return -1;
   return std::stoi(k);
 }
 
@@ -188,6 +190,8 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
       const auto wall_start = std::chrono::steady_clock::now();
       std::string status;
       spin::CmaxResult result;
+      Eigen::Vector3d centre_used =
+          Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
       std::uint32_t in_window = 0;
       const auto following = [&] {  // the unit's command nearest the middle followed the track
         if (v.optics.empty()) return false;
@@ -220,9 +224,15 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
         window.times.clear();
         window.origins.clear();
         const double f = v.geometry.focal_px;
-        for (const spin::Event& e : v.events) {
+        const auto last = std::lower_bound(
+            v.events.begin(), v.events.end(), end,
+            [](const spin::Event& e, std::int64_t t) { return e.t_us * 1000 < t; });
+        const auto count = static_cast<std::size_t>(last - v.events.begin());
+        // Rays only for the events CMax can use (every stride-th: the rate is steady).
+        const std::size_t stride = cmax.EventStride(count, sc.window, start);
+        for (std::size_t i = 0; i < count; i += stride) {
+          const spin::Event& e = v.events[i];
           const std::int64_t t_ns = e.t_us * 1000;
-          if (t_ns >= end) break;
           Eigen::Matrix3d r;
           Eigen::Vector3d centre;
           CameraAt(v.optics, t_ns + 500, r, centre);  // the microsecond's middle
@@ -231,7 +241,7 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
           window.origins.push_back(centre);
           window.times.push_back((static_cast<double>(e.t_us) + 0.5) * 1e-6);
         }
-        in_window = static_cast<std::uint32_t>(window.rays.size());
+        in_window = static_cast<std::uint32_t>(count);
         Eigen::Matrix3d r;
         CameraAt(v.optics, t_ref_ns, r, window.camera_centre);
         window.t_ref = t_ref;
@@ -243,6 +253,7 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
                                      ball.covariance.topLeftCorner<3, 3>(), f, sc.centre)
                   .centre;
         }
+        centre_used = window.ball_centre;
         result = cmax.Estimate(window, start);
         status = result.status == spin::CmaxStatus::kOk ? "ok" : spin::ToString(result.status);
       }
@@ -279,7 +290,7 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
       msg.iterations(static_cast<std::uint32_t>(result.iterations));
       msg.contrast_gain(result.still_objective > 0.0 ? result.objective / result.still_objective
                                                      : 0.0);
-      msg.ball_p(ToArray(window.ball_centre));
+      msg.ball_p(ToArray(centre_used));
       msgs::EncodeCdr(msg, buffer);
       writer.Write(v.channel, LogTime(now), LogTime(t_ref_ns), buffer);
       msgs::SpinTiming timing;
@@ -358,11 +369,19 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
     } else if (topic == kTruthEventsTopic) {
       writer.Write(truth_events_channel, m.log_time_ns, m.publish_time_ns, m.data);
       msgs::TruthEvent e;
-      // A new episode: a new ball, and its estimates start afresh.
+      // A new episode: a new ball, and its estimates start afresh. The windows still to come
+      // that begin before it would hold the pause between episodes, or two balls: skipped.
       if (msgs::DecodeCdr(m.data, e) && e.kind() == msgs::EVENT_EPISODE_START) {
         fusion.Reset();
+        have_fast = false;
         for (View& v : views)
           v.have_previous = false;
+        const std::int64_t first =
+            (e.stamp_ns() + window_ns + period_ns - 1) / period_ns * period_ns;
+        if (next_end && *next_end < first) {
+          report.skipped += static_cast<std::uint64_t>((first - *next_end) / period_ns);
+          next_end = first;
+        }
       }
     } else if (const int k = GcsUnitOf(topic, "state");
                k >= 0 && static_cast<std::size_t>(k) < views.size()) {
@@ -428,13 +447,34 @@ SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesyst
   return report;
 }
 
+namespace {
+
+struct Truth {
+  Eigen::Vector3d p;
+  Eigen::Vector3d w;
+  bool in_flight;
+};
+using TruthByTime = std::map<std::int64_t, Truth>;
+
+// The truth sample nearest `stamp_ns` (the truth is on the 1 kHz grid, a window's middle need
+// not be), within a millisecond; end() if none.
+TruthByTime::const_iterator NearestTruth(const TruthByTime& truth, std::int64_t stamp_ns) {
+  constexpr std::int64_t kMaxGap = 1'000'000;
+  auto after = truth.lower_bound(stamp_ns);
+  auto best = truth.end();
+  if (after != truth.end()) best = after;
+  if (after != truth.begin()) {
+    const auto before = std::prev(after);
+    if (best == truth.end() || stamp_ns - before->first < best->first - stamp_ns) best = before;
+  }
+  if (best != truth.end() && std::abs(best->first - stamp_ns) > kMaxGap) return truth.end();
+  return best;
+}
+
+}  // namespace
+
 SpinEvaluation EvaluateSpin(const std::filesystem::path& replayed, double min_spin) {
-  struct Truth {
-    Eigen::Vector3d p;
-    Eigen::Vector3d w;
-    bool in_flight;
-  };
-  std::map<std::int64_t, Truth> truth;
+  TruthByTime truth;
   std::vector<std::int64_t> contacts;
   struct Estimate {
     int view;
@@ -487,13 +527,17 @@ SpinEvaluation EvaluateSpin(const std::filesystem::path& replayed, double min_sp
                          std::vector<double>& axes) {
     if (m.status() != "ok") return;
     ++errors.estimates;
-    const auto t = truth.find(m.stamp_ns());
+    const auto t = NearestTruth(truth, m.stamp_ns());
     const auto contact = std::lower_bound(contacts.begin(), contacts.end(), m.window_begin_ns());
     if (contact != contacts.end() && *contact <= m.window_end_ns()) {
       ++errors.straddling;
       return;
     }
-    if (t == truth.end() || !t->second.in_flight || t->second.w.norm() < min_spin) {
+    if (t == truth.end()) {
+      ++errors.no_truth;
+      return;
+    }
+    if (!t->second.in_flight || t->second.w.norm() < min_spin) {
       ++errors.slow;
       return;
     }
@@ -515,7 +559,8 @@ SpinEvaluation EvaluateSpin(const std::filesystem::path& replayed, double min_sp
       axis.resize(k + 1);
     }
     ++e.statuses[est.m.status()];
-    if (const auto t = truth.find(est.m.stamp_ns()); est.m.status() == "ok" && t != truth.end())
+    if (const auto t = NearestTruth(truth, est.m.stamp_ns());
+        est.m.status() == "ok" && t != truth.end())
       centre.push_back((FromArray(est.m.ball_p()) - t->second.p).norm());
     if (est.m.status() == "ok") {
       // The wait for the window's inputs, on the log's clock, plus the wall time of the work.
@@ -538,7 +583,8 @@ SpinEvaluation EvaluateSpin(const std::filesystem::path& replayed, double min_sp
   for (const auto& [k, errors] : tracking) {
     if (e.tracking.size() <= static_cast<std::size_t>(k)) {
       e.tracking.resize(static_cast<std::size_t>(k) + 1);
-      e.tracking_within_20px.resize(static_cast<std::size_t>(k) + 1, 0.0);
+      e.tracking_within_20px.resize(static_cast<std::size_t>(k) + 1,
+                                    std::numeric_limits<double>::quiet_NaN());
     }
     const auto within =
         std::count_if(errors.begin(), errors.end(), [](double x) { return x <= 20.0; });

@@ -79,6 +79,8 @@ constexpr double kRingCos[kBlurRays - 1] = {1.0, 0.5, -0.5, -1.0, -0.5, 0.5};  /
 constexpr double kRingSin[kBlurRays - 1] = {0.0, kHalfRoot3,  kHalfRoot3,
                                             0.0, -kHalfRoot3, -kHalfRoot3};
 // Below this diameter one ray per pixel: the blur is within the interpolation's own error.
+// Above it the seven rays sample a circle smaller by as much, so that the level is continuous
+// where the lens's blur crosses it (a jump would make events at the limb).
 constexpr double kMinBlurPx = 0.5;
 
 }  // namespace
@@ -186,7 +188,7 @@ double EventCameraRenderer::BlurredLogIntensity(const Eigen::Vector3d& d,
   // The mean intensity over the blur circle, by rays through points of the image plane around
   // the pixel's.
   const Eigen::Matrix3d& k = intrinsics_.calibration().camera_matrix;
-  const double ring = kBlurRingRadius * 0.5 * scene.blur_px;
+  const double ring = kBlurRingRadius * 0.5 * (scene.blur_px - kMinBlurPx);
   const Eigen::Vector2d plane(d.x() / d.z(), d.y() / d.z());
   double sum = RayIntensity(d, scene);
   for (int j = 0; j < kBlurRays - 1; ++j) {

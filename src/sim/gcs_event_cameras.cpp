@@ -91,28 +91,41 @@ void GcsEventCameras::Step(double t, const physics::BallState& ball,
   const EventCameraParams& p = cameras_.camera;
   BallMotion motion;
   motion.t0 = started_ ? t_ : t;
-  if (!started_ || reset_) {
-    // A ball that was not there before: it appears at its place, moving on as it is.
+  motion.orientation0 = orientation_;
+  if (!started_) {
     orientation_ = RandomOrientation(orientation_rng_);
-    motion.p0 = started_ ? Eigen::Vector3d(ball.p - ball.v * (t - t_)) : ball.p;
-    motion.v = ball.v;
-    motion.w = ball.w;
+    motion.orientation0 = orientation_;
+    motion.p0 = ball.p;  // (the first call only starts the cameras)
+  } else if (reset_) {
+    // Up to the new episode the old ball lies where its flight ended; the new one appears at t
+    // (its first step's events are its appearance).
+    motion.p0 = ball_.p;
   } else {
     motion.p0 = ball_.p;
     motion.v = t > t_ ? Eigen::Vector3d((ball.p - ball_.p) / (t - t_)) : ball_.v;
     motion.w = ball_.w;
   }
-  motion.orientation0 = orientation_;
+  // In steps of the simulation's period at most, so that the cameras follow the mirrors as
+  // they move (the pause between episodes is one call).
   for (std::size_t k = 0; k < units_.size(); ++k) {
     Unit& u = *units_[k];
-    u.optics->Advance(t);
-    const perception::CameraCalibration camera = spin::VirtualCamera(
-        u.optics->geometry(), u.optics->state(), p.sensor.width, p.sensor.height);
-    u.renderer->Render(motion, ViewOf(camera, u.optics->DefocusPx(ball.p)), motion.t0, t,
-                       out[k].events);
+    for (double from = motion.t0;;) {
+      const double to = t - from > 1.5 * period_ ? from + period_ : t;
+      u.optics->Advance(to);
+      const perception::CameraCalibration camera = spin::VirtualCamera(
+          u.optics->geometry(), u.optics->state(), p.sensor.width, p.sensor.height);
+      u.renderer->Render(motion, ViewOf(camera, u.optics->DefocusPx(motion.Position(to))), from,
+                         to, out[k].events);
+      if (to >= t) break;
+      from = to;
+    }
   }
-  // Re-orthonormalised each step: the products of many small rotations drift.
-  orientation_ = Eigen::Quaterniond(motion.Orientation(t)).normalized().toRotationMatrix();
+  if (reset_ && started_) {
+    orientation_ = RandomOrientation(orientation_rng_);  // the new ball's print
+  } else {
+    // Re-orthonormalised each step: the products of many small rotations drift.
+    orientation_ = Eigen::Quaterniond(motion.Orientation(t)).normalized().toRotationMatrix();
+  }
   started_ = true;
   reset_ = false;
   t_ = t;

@@ -30,8 +30,8 @@ BallCentreResult RefineBallCentre(const CmaxWindow& window, double radius,
   const double weight = 1.0 / (limb_sigma * limb_sigma);
   const bool moving = !window.origins.empty();
   const std::size_t usable = moving ? std::min(n, window.origins.size()) : n;
-  const std::size_t stride =
-      std::max<std::size_t>(1, usable / std::max<std::size_t>(1, config.max_rays));
+  const std::size_t most = std::max<std::size_t>(1, config.max_rays);
+  const std::size_t stride = std::max<std::size_t>(1, (usable + most - 1) / most);
 
   Eigen::Vector2d offset = Eigen::Vector2d::Zero();
   for (int iteration = 0; iteration < config.iterations; ++iteration) {

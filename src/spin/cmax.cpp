@@ -372,6 +372,22 @@ bool CmaxEstimator::TimeOrdered(const CmaxWindow& window) {
   return true;
 }
 
+std::size_t CmaxEstimator::EventStride(std::size_t events, double window_length,
+                                       const Eigen::Vector3d& w) const {
+  const double rate = w.norm();
+  if (!(window_length > 0.0) || !std::isfinite(rate)) return 1;
+  double stride = static_cast<double>(events);
+  for (const CmaxStage& stage : config_.stages) {
+    const double fraction =
+        rate > 0.0 ? std::min(1.0, 2.0 * stage.rotation / rate / window_length) : 1.0;
+    const std::size_t wanted =
+        stage.max_events == 0 ? config_.max_events : std::min(stage.max_events, config_.max_events);
+    stride = std::min(stride,
+                      static_cast<double>(events) * fraction / (2.0 * static_cast<double>(wanted)));
+  }
+  return stride >= 1.0 ? static_cast<std::size_t>(stride) : 1;
+}
+
 CmaxPoints CmaxEstimator::Sample(const CmaxWindow& window, double half_length,
                                  std::size_t max_events, bool time_ordered) const {
   CmaxPoints points;

@@ -7,8 +7,10 @@ namespace ace::spin {
 SpinConfig ParseSpinConfig(const core::ConfigNode& spin) {
   using core::NumberRange;
   SpinConfig c;
-  c.window = spin.Number("window", NumberRange::Positive(0.1), "s");
-  c.period = spin.Number("period", NumberRange::Positive(1.0), "s");
+  // Under a millisecond a window would hold too few events (and a period that rounds to 0 ns
+  // would never advance).
+  c.window = spin.Number("window", NumberRange::Closed(0.001, 0.1), "s");
+  c.period = spin.Number("period", NumberRange::Closed(0.001, 1.0), "s");
   c.start_max_age = spin.Number("start_max_age", NumberRange::Positive(10.0), "s");
   const core::ConfigNode centre = spin.Child("centre");
   c.refine_centre = centre.Bool("refine");

@@ -2,6 +2,9 @@
 // matching the configured models within sampling error on more than 10^4 samples.
 #include "ace/app/sim_log.hpp"
 
+#include <TruthEvent.h>
+
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +20,7 @@
 #include "ace/app/config.hpp"
 #include "ace/app/sim_stats.hpp"
 #include "ace/io/mcap_reader.hpp"
+#include "ace/msgs/cdr.hpp"
 #include "ace/spin/evt3.hpp"
 #include "mask_log.hpp"
 #include "source_tree.hpp"
@@ -106,6 +110,7 @@ TEST(SimLog, TheGcsUnitsEventsDecodeAsOneStreamPerUnitAndRepeatByteForByte) {
   io::McapReader reader(a);
   std::vector<std::uint8_t> stream;
   std::size_t states = 0, truths = 0;
+  std::vector<std::int64_t> episode_starts, episode_ends;
   reader.ReadMessages([&](const io::McapMessage& m) {
     if (m.channel->topic == GcsEventsTopic(0)) {
       EXPECT_EQ(m.channel->message_encoding, kGcsEventsEncoding);
@@ -114,10 +119,28 @@ TEST(SimLog, TheGcsUnitsEventsDecodeAsOneStreamPerUnitAndRepeatByteForByte) {
     }
     if (m.channel->topic == GcsStateTopic(0)) ++states;
     if (m.channel->topic == kTruthBallTopic) ++truths;
+    if (m.channel->topic == kTruthEventsTopic) {
+      msgs::TruthEvent e;
+      ASSERT_TRUE(msgs::DecodeCdr(m.data, e));
+      if (e.kind() == msgs::EVENT_EPISODE_START) episode_starts.push_back(e.stamp_ns());
+      if (e.kind() == msgs::EVENT_EPISODE_END) episode_ends.push_back(e.stamp_ns());
+    }
   });
   const spin::DecodedEvt3 decoded = spin::DecodeEvt3(stream, config.event_cameras.camera.sensor);
   EXPECT_EQ(decoded.events.size(), events);
   EXPECT_FALSE(decoded.counters.Repaired());
+  // In the pause between the episodes the old ball lies still and the mirrors settle on their
+  // last command (its ramp times out after 10 ms): after 50 ms, background noise only (0.1 Hz
+  // per pixel of the 320 x 320 crop, some 500 events in the last 50 ms), no new ball flying in.
+  ASSERT_EQ(episode_starts.size(), 2u);
+  ASSERT_FALSE(episode_ends.empty());
+  const std::int64_t gap_begin_us = episode_ends.front() / 1000 + 50'000;
+  const std::int64_t gap_end_us = episode_starts.back() / 1000;
+  ASSERT_GT(gap_end_us - gap_begin_us, 40'000);
+  const auto in_gap = std::count_if(
+      decoded.events.begin(), decoded.events.end(),
+      [&](const spin::Event& e) { return e.t_us >= gap_begin_us && e.t_us < gap_end_us; });
+  EXPECT_LT(in_gap, 1500) << "events while no ball flies";
   // 500 Hz commands on the 1 ms truth: one per two truth steps (an episode's start reports its
   // time twice).
   EXPECT_NEAR(static_cast<double>(states), static_cast<double>(truths) / 2.0, 4.0);

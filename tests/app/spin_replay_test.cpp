@@ -3,6 +3,8 @@
 // the views, and reproduces itself bit for bit.
 #include "ace/app/spin_replay.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -84,6 +86,16 @@ TEST(SpinReplay, EstimatesARenderedFlightsSpinAndRepeatsItselfBitForBit) {
   ASSERT_EQ(e.tracking.size(), 1u);
   EXPECT_GT(e.tracking_within_20px[0], 0.8);
   EXPECT_GT(e.latency.median, 0.0);
+  EXPECT_EQ(view.no_truth, 0u);
+
+  // 5 ms windows put their middles between the truth's 1 ms samples: the nearest one is taken.
+  AceConfig short_windows = config;
+  short_windows.spin.window = 0.005;
+  ReplaySpin(log, b, short_windows);
+  const SpinEvaluation s = EvaluateSpin(b, 5.0 * kRps);
+  ASSERT_EQ(s.views.size(), 1u);
+  EXPECT_EQ(s.views[0].no_truth, 0u);
+  EXPECT_GT(s.views[0].magnitude.count, 20u);
   for (const auto& p : {log, a, b})
     std::filesystem::remove(p);
 }

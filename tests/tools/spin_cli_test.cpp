@@ -49,7 +49,7 @@ TEST(SpinCli, RecordReplayAndEvaluate) {
   EXPECT_EQ(e["gcs_tracking"].size(), 3u);
 
   const ToolResult cat = RunTool("log cat " + replayed.string() + " --topic /spin/fused");
-  EXPECT_THAT(cat.out, HasSubstr("\"contrast_gain\""));
+  EXPECT_THAT(cat.out, HasSubstr("\"source\":\"cmax\""));  // the fusion took CMax's estimates
 }
 
 TEST(SpinCli, LogsWithoutWhatIsNeededAreRefusedByName) {

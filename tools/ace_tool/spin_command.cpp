@@ -30,7 +30,8 @@ nlohmann::json ErrorsJson(const app::SpinErrors& e) {
           {"magnitude_error_pct", SummaryJson(e.magnitude, 1.0)},
           {"axis_error_deg", SummaryJson(e.axis, 1.0)},
           {"left_out_across_contact", e.straddling},
-          {"left_out_slow", e.slow}};
+          {"left_out_slow", e.slow},
+          {"left_out_no_truth", e.no_truth}};
 }
 
 }  // namespace

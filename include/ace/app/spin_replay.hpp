@@ -32,17 +32,19 @@ struct SpinReplayReport {
   std::uint64_t windows = 0;  // every view's
   std::uint64_t fused = 0;    // fused outputs written
   std::uint64_t fused_valid = 0;
+  std::uint64_t skipped = 0;  // window periods skipped at an episode's start (the pause, two balls)
   // Per window: "ok", "no_track" (no track, or the unit not following it), "no_start" (neither
   // a previous estimate nor a fast one fresh enough), or CMax's status (cmax.hpp).
   std::map<std::string, std::uint64_t> statuses;
   std::vector<spin::Evt3Counters> decoding;  // per view
 };
 
-// Reads `in` by log time (the units of `config.gaze`; their events, commands, the positions and
-// the fast spin) and writes `out`: /spin/view/<k> per window and view, /spin/fused once per
-// window period, both reproduced bit for bit; /spin/timing (wall time per window); /truth/ball,
-// /truth/events and /gcs/<k>/state copied through for the evaluation. Throws
-// std::runtime_error naming a file that cannot be read or written, or a log without GCS events.
+// Reads `in` in its file's order, which the simulator's logs keep in log time (the units of
+// `config.gaze`; their events, commands, the positions and the fast spin) and writes `out`:
+// /spin/view/<k> per window and view, /spin/fused once per window period, both reproduced bit for
+// bit; /spin/timing (wall time per window); /truth/ball, /truth/events and /gcs/<k>/state copied
+// through for the evaluation. Throws std::runtime_error naming a file that cannot be read or
+// written, or a log without GCS events.
 SpinReplayReport ReplaySpin(const std::filesystem::path& in, const std::filesystem::path& out,
                             const AceConfig& config);
 
@@ -51,7 +53,9 @@ struct SpinErrors {
   ErrorSummary magnitude;        // | |w| - |w_true| | / |w_true| [%]
   ErrorSummary axis;             // angle between w and w_true [deg]
   std::uint64_t straddling = 0;  // estimates left out: their window holds a contact (two spins)
-  std::uint64_t slow = 0;        // estimates left out: the true spin under min_spin
+  std::uint64_t slow = 0;        // estimates left out: the true spin under min_spin, or the
+                                 // ball not in flight
+  std::uint64_t no_truth = 0;    // estimates left out: no truth within 1 ms of t_ref
 };
 
 struct SpinEvaluation {
@@ -65,7 +69,7 @@ struct SpinEvaluation {
   ErrorSummary centre;      // the ball's centre CMax took, from the truth's, at its estimates [m]
   std::vector<ErrorSummary> tracking;        // per unit: the true ball's distance from the crop
                                              // centre at its commands while following it [px]
-  std::vector<double> tracking_within_20px;  // of those, the fraction within 20 px
+  std::vector<double> tracking_within_20px;  // of those, the fraction within 20 px (NaN: none)
 };
 
 // Compares a replay's output with the truth it carries. Errors count estimates whose window has

@@ -66,7 +66,9 @@ class GcsEventCameras {
   // their arrival).
   void OnBallPosition(const BallPositionMeasurement& m);
   void OnSpin(const SpinMeasurement& m);
-  // The ball was put somewhere new (an episode's start): it appears there, in a new orientation.
+  // The ball was put somewhere new (an episode's start, after the pause between episodes): up to
+  // the next Step's time the old ball lies where its flight ended, then the new one appears at its
+  // place, in a new orientation.
   void OnBallReset();
 
   // The simulation reached time t with the true ball `ball`: renders every unit's events from

@@ -115,6 +115,12 @@ class CmaxEstimator {
   Eigen::Vector3d ObjectiveGradient(const CmaxPoints& points, const Eigen::Vector3d& w) const;
   CmaxResult Estimate(const CmaxWindow& window, const Eigen::Vector3d& initial_w) const;
 
+  // For a caller that computes each event's ray: every how-many-th event of a window of `events`
+  // spread evenly over `window_length` seconds is enough, at the spin `w`, for every stage to
+  // keep twice the events it samples (at least 1). Building only those rays costs nothing in
+  // accuracy; a 10 ms window at 100 rps holds some 60 000 events, of which CMax uses 2000.
+  std::size_t EventStride(std::size_t events, double window_length, const Eigen::Vector3d& w) const;
+
   const CmaxConfig& config() const { return config_; }
 
  private:
