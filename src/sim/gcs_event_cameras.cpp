@@ -114,8 +114,8 @@ void GcsEventCameras::Step(double t, const physics::BallState& ball,
       u.optics->Advance(to);
       const perception::CameraCalibration camera = spin::VirtualCamera(
           u.optics->geometry(), u.optics->state(), p.sensor.width, p.sensor.height);
-      u.renderer->Render(motion, ViewOf(camera, u.optics->DefocusPx(motion.Position(to))), from,
-                         to, out[k].events);
+      u.renderer->Render(motion, ViewOf(camera, u.optics->DefocusPx(motion.Position(to))), from, to,
+                         out[k].events);
       if (to >= t) break;
       from = to;
     }

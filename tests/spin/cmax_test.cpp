@@ -63,6 +63,19 @@ TEST(Cmax, EachRayMayStartFromItsOwnOrigin) {
   EXPECT_EQ(CmaxEstimator().Prepare(window).surface.size(), 1u);
 }
 
+TEST(Cmax, TheEventStrideLeavesEveryStageTwiceItsEvents) {
+  const CmaxEstimator cmax;  // stages {0.8 rad, 1000}, {2 rad, 1500}, {3 rad, 2000}
+  // 60 000 events over 10 ms at 100 rps (628 rad/s): the first stage spans 2 x 0.8 / 628 s, a
+  // quarter of the window, 15 300 events; twice its 1000 is every 7th.
+  const Eigen::Vector3d w = Eigen::Vector3d(0.0, 0.0, 200.0 * M_PI);
+  EXPECT_EQ(cmax.EventStride(60000, 0.01, w), 7u);
+  // Without a spin every stage spans the window: the last (2000 events) sets it, 60 000 / 4000.
+  EXPECT_EQ(cmax.EventStride(60000, 0.01, Eigen::Vector3d::Zero()), 15u);
+  EXPECT_EQ(cmax.EventStride(1500, 0.01, w), 1u);  // a small window: every event
+  EXPECT_EQ(cmax.EventStride(60000, 0.0, w), 1u);
+  EXPECT_EQ(cmax.EventStride(60000, 0.01, Eigen::Vector3d::Constant(std::nan(""))), 1u);
+}
+
 TEST(Cmax, TooFewEventsGiveNoEstimate) {
   CmaxWindow window = BallAhead();
   for (int i = 0; i < 50; ++i) {

@@ -42,10 +42,16 @@ int RunReplaySpin(const app::AceConfig& config, const std::filesystem::path& in,
   nlohmann::json decoding = nlohmann::json::array();
   for (const spin::Evt3Counters& c : r.decoding)
     decoding.push_back(CountersJson(c));
-  const nlohmann::json j = {
-      {"log", in.string()}, {"out", out_file.string()},     {"views", r.units},
-      {"events", r.events}, {"windows", r.windows},         {"statuses", r.statuses},
-      {"fused", r.fused},   {"fused_valid", r.fused_valid}, {"decoding", decoding}};
+  const nlohmann::json j = {{"log", in.string()},
+                            {"out", out_file.string()},
+                            {"views", r.units},
+                            {"events", r.events},
+                            {"windows", r.windows},
+                            {"statuses", r.statuses},
+                            {"skipped_at_episode_starts", r.skipped},
+                            {"fused", r.fused},
+                            {"fused_valid", r.fused_valid},
+                            {"decoding", decoding}};
   out << j.dump() << '\n';
   const auto ok = r.statuses.find("ok");
   return ok != r.statuses.end() && ok->second > 0 ? 0 : 1;
