@@ -482,6 +482,7 @@ TEST(Cia402OverSocketCan, FramesFromCansendAreCountedOrStopTheDrives) {
   };
   std::size_t next = 0;
   pid_t running = -1;
+  int exited_at = -1;  // the cycle the last cansend was seen to have exited
   std::string problem;
   std::uint64_t malformed_before_emcy = 0;
   bool faulted_before_emcy = false;
@@ -492,9 +493,13 @@ TEST(Cia402OverSocketCan, FramesFromCansendAreCountedOrStopTheDrives) {
       if (waitpid(running, &status, WNOHANG) == 0) return;
       EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "cansend failed";
       running = -1;
+      exited_at = k;
     }
     if (next >= injections.size()) return;
     if (next == injections.size() - 1) {
+      // cansend's exit says the frame is on the bus, not that the master has read it: before
+      // the EMCY, the malformed frames are given until they are all counted (or 100 cycles).
+      if (rig.master().counters().malformed_frames < 3 && k < exited_at + 100) return;
       malformed_before_emcy = rig.master().counters().malformed_frames;
       faulted_before_emcy = rig.master().fault().kind != io::Cia402FaultKind::kNone;
     }
