@@ -18,6 +18,10 @@ inline std::array<double, 3> ToArray(const Eigen::Vector3d& x) {
   return {x.x(), x.y(), x.z()};
 }
 
+inline Eigen::Vector3d FromArray(const std::array<double, 3>& a) {
+  return {a[0], a[1], a[2]};
+}
+
 // A channel on `topic` carrying `cdr` messages of the generated `type`, with its IDL schema.
 inline std::uint16_t AddTypedChannel(io::McapWriter& writer, std::string_view type,
                                      std::string_view topic) {

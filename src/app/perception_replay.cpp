@@ -88,10 +88,6 @@ ErrorSummary Summarise(std::vector<double> errors) {
 
 namespace {
 
-Eigen::Vector3d FromArray(const std::array<double, 3>& a) {
-  return {a[0], a[1], a[2]};
-}
-
 bool InVolume(const Eigen::Vector3d& p) {
   // The volume the rig is placed for (docs/perception.md, rig coverage).
   return std::abs(p.x()) <= 2.87 && std::abs(p.y()) <= 0.7625 && p.z() >= 0.0 && p.z() <= 1.0;

@@ -14,10 +14,6 @@
 namespace ace::app {
 namespace {
 
-Eigen::Vector3d FromArray(const std::array<double, 3>& a) {
-  return {a[0], a[1], a[2]};
-}
-
 perception::FrameAssemblerSettings AssemblySettings(
     const std::vector<perception::CameraCalibration>& rig, std::int64_t deadline_ns) {
   perception::FrameAssemblerSettings s;

@@ -41,10 +41,6 @@ std::string SpinViewTopic(std::size_t view) {
 
 namespace {
 
-Eigen::Vector3d FromArray(const std::array<double, 3>& a) {
-  return {a[0], a[1], a[2]};
-}
-
 std::array<double, 9> RowMajor(const Eigen::Matrix3d& m) {
   std::array<double, 9> a;
   Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(a.data()) = m;

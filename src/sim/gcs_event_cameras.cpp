@@ -89,12 +89,11 @@ void GcsEventCameras::Step(double t, const physics::BallState& ball,
     s.commanded = false;
   }
   const EventCameraParams& p = cameras_.camera;
+  if (!started_) orientation_ = RandomOrientation(orientation_rng_);
   BallMotion motion;
   motion.t0 = started_ ? t_ : t;
   motion.orientation0 = orientation_;
   if (!started_) {
-    orientation_ = RandomOrientation(orientation_rng_);
-    motion.orientation0 = orientation_;
     motion.p0 = ball.p;  // (the first call only starts the cameras)
   } else if (reset_) {
     // Up to the new episode the old ball lies where its flight ended; the new one appears at t
