@@ -245,6 +245,7 @@ daemon:                    # ace-controller (docs/operations.md)
     recorder:   {priority: 0, cpus: []}
     telemetry:  {priority: 0, cpus: []}
     perception: {priority: 70, cpus: []}
+    gcs:        {priority: 60, cpus: []}
   supervisor:
     period: 0.02           # how often heartbeats are checked and WATCHDOG=1 sent [s]
     stale_after: 0.1       # a thread whose heartbeat is older than this is stale: no WATCHDOG=1 [s]
@@ -275,6 +276,9 @@ daemon:                    # ace-controller (docs/operations.md)
   perception:              # the cameras' mask datagrams over UDP (live and sim; replay reads them from --log)
     address: 0.0.0.0       # the IPv4 address the receiver binds
     ports: []              # one UDP port per stream ([] = no perception thread; 0 = any free port, for tests)
+  gcs:                     # the gaze-control units' command link: UDP datagrams at gcs.rate_hz (docs/protocols.md)
+    address: 127.0.0.1     # the IPv4 address of the units (live) or of their simulator (sim)
+    ports: []              # one UDP port per unit of gcs.units, in its order ([] = no gcs thread)
   estop:                   # the software emergency-stop input: a safety controller's run-permit frame (docs/operations.md)
     bus: none              # the bus it arrives on (a key of daemon.can.buses), or none; sim mode simulates the controller
     id: 16                 # its CAN identifier (0x010); data[0] = 1 permits motion, anything else is a stop

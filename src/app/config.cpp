@@ -74,7 +74,8 @@ AceConfig ParseAceConfig(const core::ConfigDocument& document) {
   config.gaze = spin::ParseGazeConfig(root.Child("gcs"));
   config.spin = spin::ParseSpinConfig(root.Child("spin"));
   config.demo = ParseDemoConfig(root.Child("demo"));
-  config.daemon = ParseDaemonConfig(root.Child("daemon"), config.joint_dynamics);
+  config.daemon =
+      ParseDaemonConfig(root.Child("daemon"), config.joint_dynamics, config.gaze.systems.size());
   root.ExpectNoOtherKeys();
   config.resolved_yaml = document.Dump();
   return config;

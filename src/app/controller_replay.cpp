@@ -1,10 +1,16 @@
 #include "ace/app/controller_replay.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "ace/app/can_cycle.hpp"
 #include "ace/app/controller_recorder.hpp"
+#include "ace/app/gcs_stage.hpp"
 #include "ace/app/perception_stage.hpp"
 #include "ace/core/clock.hpp"
 #include "ace/core/periodic_timer.hpp"
@@ -27,10 +33,18 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
 
   core::SimulatedClock clock(report.start_ns);
   CanCycle cycle(config, clock);
+  // The gaze control runs as the daemon's would with daemon.gcs.ports set; nothing is sent.
+  std::unique_ptr<GcsStage> gcs;
+  std::vector<std::string> gcs_units;
+  if (!config.daemon.gcs_ports.empty()) {
+    gcs = std::make_unique<GcsStage>(config);
+    for (const spin::GcsGeometry& g : config.gaze.systems)
+      gcs_units.push_back(g.name);
+  }
   std::unique_ptr<ControllerRecorder> recorder;
   if (record) {
     recorder = std::make_unique<ControllerRecorder>(*record, config.log, config.resolved_yaml,
-                                                    cycle.bus_names());
+                                                    cycle.bus_names(), gcs_units);
   }
   cycle.EnableRecording(recorder != nullptr);
 
@@ -39,11 +53,27 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
     if (o.result.status == perception::TriangulationStatus::kOk) ++report.points;
     if (o.tracking) ++report.states;
     if (recorder) recorder->Record(o);
+    if (gcs) gcs->SetTrack(perception.tracker().Snapshot());
   });
 
   const std::int64_t period = std::llround(config.daemon.cycle * 1e9);
   core::PeriodicTimer timer(clock, period, report.start_ns + period);
-  const auto run_cycle = [&] {
+  std::optional<core::PeriodicTimer> gcs_timer;
+  if (gcs) gcs_timer.emplace(clock, gcs->period_ns(), report.start_ns + gcs->period_ns());
+  const auto next_gcs = [&] {
+    return gcs ? gcs_timer->NextDeadlineNs() : std::numeric_limits<std::int64_t>::max();
+  };
+  // The CAN cycle or the gaze control, whichever is due first; at the same deadline the gaze
+  // control (which never sleeps past its deadline, where a cycle may: see below).
+  const auto run_next = [&] {
+    if (next_gcs() <= timer.NextDeadlineNs()) {
+      gcs_timer->WaitNext();
+      for (const GcsCommandSample& c : gcs->Step(clock.NowNs())) {
+        ++report.gcs_commands;
+        if (recorder) recorder->Record(c);
+      }
+      return;
+    }
     cycle.Run(timer.WaitNext());
     if (recorder) recorder->Drain(cycle);
   };
@@ -51,8 +81,8 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
   // drives answer half a cycle after the deadline; a deadline a cycle slept past is skipped and
   // counted, as on the machine's clock).
   const auto run_until = [&](std::int64_t t) {
-    while (timer.NextDeadlineNs() <= t)
-      run_cycle();
+    while (std::min(timer.NextDeadlineNs(), next_gcs()) <= t)
+      run_next();
     if (clock.NowNs() < t) clock.AdvanceTo(t);
   };
 
@@ -72,7 +102,7 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
   cycle.RequestShutdown();
   const std::int64_t give_up = clock.NowNs() + kStopTimeoutNs;
   while (!cycle.shutdown_done() && clock.NowNs() < give_up)
-    run_cycle();
+    run_next();
 
   for (std::size_t b = 0; b < cycle.buses() && report.fault.empty(); ++b) {
     const io::Cia402Fault f = cycle.bus_fault(b);

@@ -25,10 +25,20 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       clock_(&clock),
       cycle_(std::make_unique<CanCycle>(config_, clock)),
       supervisor_(Ns(config.daemon.stale_after)),
-      perception_samples_(config.daemon.recorder_queue) {
+      perception_samples_(config.daemon.recorder_queue),
+      gcs_samples_(config.daemon.recorder_queue) {
+  std::vector<std::string> gcs_units;
+  if (!config_.daemon.gcs_ports.empty()) {
+    gcs_ = std::make_unique<GcsStage>(config_);
+    for (std::size_t k = 0; k < gcs_->units(); ++k) {
+      gcs_units.push_back(config_.gaze.systems[k].name);
+      gcs_senders_.push_back(std::make_unique<spin::GcsCommandSender>(config_.daemon.gcs_address,
+                                                                      config_.daemon.gcs_ports[k]));
+    }
+  }
   if (options_.record) {
-    recorder_ = std::make_unique<ControllerRecorder>(*options_.record, config_.log,
-                                                     config_.resolved_yaml, cycle_->bus_names());
+    recorder_ = std::make_unique<ControllerRecorder>(
+        *options_.record, config_.log, config_.resolved_yaml, cycle_->bus_names(), gcs_units);
   }
   if (config_.daemon.telemetry) {
     telemetry_ = std::make_unique<ControllerTelemetry>(config_.daemon.telemetry_domain, *cycle_,
@@ -46,6 +56,10 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
         perception_dropped_.fetch_add(1, std::memory_order_relaxed);
       }
       latest_ball_.Write(o);
+      if (gcs_) {
+        gcs_track_.Back() = perception_->tracker().Snapshot();
+        gcs_track_.Publish();
+      }
     });
     if (telemetry_) telemetry_->SetBallSource(&latest_ball_);
   }
@@ -54,6 +68,7 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
   if (recorder_) recorder_heartbeat_ = &supervisor_.Register("recorder");
   if (telemetry_) telemetry_heartbeat_ = &supervisor_.Register("telemetry");
   if (perception_) perception_heartbeat_ = &supervisor_.Register("perception");
+  if (gcs_) gcs_heartbeat_ = &supervisor_.Register("gcs");
 }
 
 std::vector<std::uint16_t> Daemon::perception_ports() const {
@@ -115,6 +130,13 @@ std::vector<std::string> Daemon::Start() {
     threads_.emplace_back([this, set_up, &d] {
       set_up("perception", d.perception_thread, 0);
       PerceptionThread();
+    });
+  }
+  if (gcs_) {
+    ++expected;
+    threads_.emplace_back([this, set_up, &d] {
+      set_up("gcs", d.gcs_thread, 0);
+      GcsThread();
     });
   }
   while (threads_set_up_.load(std::memory_order_acquire) < expected)
@@ -186,6 +208,25 @@ void Daemon::PerceptionThread() {
   perception_done_.store(true, std::memory_order_release);
 }
 
+void Daemon::GcsThread() {
+  core::PeriodicTimer timer(*clock_, gcs_->period_ns(), clock_->NowNs() + gcs_->period_ns());
+  for (;;) {
+    const core::PeriodicTick tick = timer.WaitNext();
+    gcs_heartbeat_->Beat(tick.wake_ns);
+    if (gcs_track_.Take()) gcs_->SetTrack(gcs_track_.Front());
+    const std::int64_t now = clock_->NowNs();
+    for (const GcsCommandSample& c : gcs_->Step(now)) {
+      gcs_senders_[c.unit]->Send(c.command, c.unit, now);
+      if (c.command.tracking) ++gcs_tracking_;
+      if (recorder_ && !gcs_samples_.TryPush(c))
+        gcs_dropped_.fetch_add(1, std::memory_order_relaxed);
+    }
+    // The units hold their last command once the link goes quiet (gcs.command_timeout).
+    if (can_done_.load(std::memory_order_acquire)) break;
+  }
+  gcs_done_.store(true, std::memory_order_release);
+}
+
 void Daemon::RecorderThread() {
   const std::int64_t period = 5 * core::kNsPerMs;
   bool failed = false;
@@ -194,13 +235,17 @@ void Daemon::RecorderThread() {
     // The last drain comes once the CAN thread and the perception thread have both ended (the
     // perception's last frames come after the CAN thread's end).
     const bool last = can_done_.load(std::memory_order_acquire) &&
-                      (!perception_ || perception_done_.load(std::memory_order_acquire));
+                      (!perception_ || perception_done_.load(std::memory_order_acquire)) &&
+                      (!gcs_ || gcs_done_.load(std::memory_order_acquire));
     PerceptionOutput o;
+    GcsCommandSample g;
     if (!failed) {
       try {
         recorder_->Drain(*cycle_);
         while (perception_samples_.TryPop(o))
           recorder_->Record(o);
+        while (gcs_samples_.TryPop(g))
+          recorder_->Record(g);
       } catch (const std::exception& e) {
         // A full disk must not take the robot down with it: say so once, then keep the queues
         // drained (the threads count what they refuse) and go on without a log.
@@ -211,6 +256,8 @@ void Daemon::RecorderThread() {
     if (failed) {
       cycle_->DiscardRecorded();
       while (perception_samples_.TryPop(o)) {
+      }
+      while (gcs_samples_.TryPop(g)) {
       }
     }
     if (last) break;
@@ -296,8 +343,9 @@ void Daemon::SupervisorThread() {
     const bool telemetry_finished = !telemetry_ || telemetry_done_.load(std::memory_order_acquire);
     const bool perception_finished =
         !perception_ || perception_done_.load(std::memory_order_acquire);
+    const bool gcs_finished = !gcs_ || gcs_done_.load(std::memory_order_acquire);
     if (can_done_.load(std::memory_order_acquire) && recorder_finished && telemetry_finished &&
-        perception_finished) {
+        perception_finished && gcs_finished) {
       break;
     }
   }
@@ -318,10 +366,18 @@ DaemonSummary Daemon::Join() {
   summary_.period_min_ns = period.min_ns();
   summary_.period_max_ns = period.max_ns();
   summary_.recorded = recorder_ ? recorder_->written() : 0;
-  summary_.dropped = cycle_->dropped() + perception_dropped_.load(std::memory_order_relaxed);
+  summary_.dropped = cycle_->dropped() + perception_dropped_.load(std::memory_order_relaxed) +
+                     gcs_dropped_.load(std::memory_order_relaxed);
   if (receiver_) summary_.datagrams = receiver_->counts().datagrams;
   summary_.frames = frames_;
   summary_.points = points_;
+  if (gcs_) {
+    for (std::size_t k = 0; k < gcs_->units(); ++k) {
+      summary_.gcs_commands += gcs_->controller(k).counters().commands;
+      summary_.gcs_send_failed += gcs_senders_[k]->dropped();
+    }
+    summary_.gcs_tracking = gcs_tracking_;
+  }
   summary_.fault = summary_fault_;
   return summary_;
 }

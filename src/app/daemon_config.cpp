@@ -24,8 +24,8 @@ ThreadConfig ParseThread(const ConfigNode& node) {
 
 }  // namespace
 
-DaemonConfig ParseDaemonConfig(const ConfigNode& section,
-                               const robot::JointDynamicsConfig& joints) {
+DaemonConfig ParseDaemonConfig(const ConfigNode& section, const robot::JointDynamicsConfig& joints,
+                               std::size_t gcs_units) {
   DaemonConfig c;
   const std::string mode = section.Choice("mode", {"live", "sim", "replay"});
   c.mode =
@@ -40,6 +40,7 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
   c.recorder_thread = ParseThread(threads.Child("recorder"));
   c.telemetry_thread = ParseThread(threads.Child("telemetry"));
   c.perception_thread = ParseThread(threads.Child("perception"));
+  c.gcs_thread = ParseThread(threads.Child("gcs"));
   threads.ExpectNoOtherKeys();
 
   const ConfigNode supervisor = section.Child("supervisor");
@@ -65,6 +66,20 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section,
   for (const std::int64_t port : perception.IntegerList("ports", 0, 65535))
     c.perception_ports.push_back(static_cast<std::uint16_t>(port));
   perception.ExpectNoOtherKeys();
+
+  const ConfigNode gcs = section.Child("gcs");
+  c.gcs_address = gcs.String("address");
+  if (inet_pton(AF_INET, c.gcs_address.c_str(), &parsed) != 1) {
+    throw ConfigError(gcs.path() + ".address: expected an IPv4 address such as 127.0.0.1, got '" +
+                      c.gcs_address + "'");
+  }
+  for (const std::int64_t port : gcs.IntegerList("ports", 1, 65535))
+    c.gcs_ports.push_back(static_cast<std::uint16_t>(port));
+  if (!c.gcs_ports.empty() && c.gcs_ports.size() != gcs_units) {
+    throw ConfigError(gcs.path() + ".ports: expected one port per unit of gcs.units (" +
+                      std::to_string(gcs_units) + "), got " + std::to_string(c.gcs_ports.size()));
+  }
+  gcs.ExpectNoOtherKeys();
 
   const ConfigNode telemetry = section.Child("telemetry");
   c.telemetry = telemetry.Bool("enabled");

@@ -204,4 +204,17 @@ TrackStatus BallTracker::Status(double now) const {
                                                           : TrackStatus::kTracking;
 }
 
+TrackSnapshot BallTracker::Snapshot() const {
+  return {tracking_, state_, last_measurement_t_, spin_, track_length_};
+}
+
+void BallTracker::Restore(const TrackSnapshot& snapshot) {
+  tracking_ = snapshot.tracking;
+  state_ = snapshot.state;
+  last_measurement_t_ = snapshot.last_measurement_t;
+  spin_ = snapshot.spin;
+  track_length_ = snapshot.track_length;
+  refused_in_a_row_ = 0;
+}
+
 }  // namespace ace::perception

@@ -4,13 +4,18 @@
 // and, armed, ends with the controlled stop.
 #include "ace/app/controller_replay.hpp"
 
+#include <GazeState.h>
 #include <RobotState.h>
+#include <TruthBall.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -133,6 +138,81 @@ TEST_F(ControllerReplay, TheCanCycleRunsEveryMillisecondAndStopsUnderControlAtTh
   for (const std::uint8_t d : states.back().drive_state())
     EXPECT_EQ(d, 1) << "switch on disabled";
   std::filesystem::remove(out);
+}
+
+// With daemon.gcs.ports set, the replay runs the gaze control as the daemon's gcs thread would:
+// every unit's command at gcs.rate_hz on the log's clock, recorded (same file twice); and the
+// commands that follow the track, from the cameras' masks through the perception, put the true
+// ball a mirror lag later within a few pixels of the crop centre.
+TEST_F(ControllerReplay, TheGazeControlAimsTheUnitsAtTheTrueBall) {
+  const AceConfig config = Config({"daemon.gcs.ports=[1,2,3]"});
+  const auto out = TempPath("gcs.mcap");
+  const auto again = TempPath("gcs_again.mcap");
+  const ControllerReplayReport r = ReplayController(config, *log_, out);
+  ReplayController(config, *log_, again);
+  EXPECT_TRUE(Bytes(out) == Bytes(again));
+  const double seconds = static_cast<double>(r.end_ns - r.start_ns) * 1e-9;
+  EXPECT_NEAR(static_cast<double>(r.gcs_commands), 3 * config.gaze.rate_hz * seconds, 3.0);
+
+  std::vector<msgs::TruthBall> truth;
+  io::McapReader(*log_).ReadMessages(
+      [&](const io::McapMessage& m) {
+        msgs::TruthBall b;
+        ASSERT_TRUE(msgs::DecodeCdr(m.data, b));
+        if (b.in_flight()) truth.push_back(b);
+      },
+      "/truth/ball");
+  ASSERT_GT(truth.size(), 100u);
+  // The true ball at t, between the simulator's 1 ms samples (linearly: 0.1 mm off at most).
+  const auto truth_at = [&](double t) -> std::optional<Eigen::Vector3d> {
+    const auto after =
+        std::lower_bound(truth.begin(), truth.end(), t, [](const msgs::TruthBall& b, double time) {
+          return static_cast<double>(b.stamp_ns()) * 1e-9 < time;
+        });
+    if (after == truth.begin() || after == truth.end()) return std::nullopt;
+    const auto before = std::prev(after);
+    const double t0 = static_cast<double>(before->stamp_ns()) * 1e-9;
+    const double t1 = static_cast<double>(after->stamp_ns()) * 1e-9;
+    if (t1 - t0 > 0.0015 || before->episode() != after->episode()) return std::nullopt;
+    const double a = (t - t0) / (t1 - t0);
+    const auto& p0 = before->p();
+    const auto& p1 = after->p();
+    return (1 - a) * Eigen::Vector3d(p0[0], p0[1], p0[2]) +
+           a * Eigen::Vector3d(p1[0], p1[1], p1[2]);
+  };
+
+  std::vector<double> errors_px;
+  std::size_t commands = 0, tracking = 0;
+  io::McapReader reader(out);
+  reader.ReadMessages([&](const io::McapMessage& m) {
+    if (m.channel->topic.rfind("/gcs/", 0) != 0) return;
+    msgs::GazeState g;
+    ASSERT_TRUE(msgs::DecodeCdr(m.data, g));
+    ++commands;
+    EXPECT_TRUE(std::isnan(g.mirror()[0]));
+    if (!g.tracking()) return;
+    ++tracking;
+    const spin::GcsGeometry& unit = config.gaze.systems.at(g.unit());
+    const double lag = std::max(unit.mirror_dynamics[0].Lag(), unit.mirror_dynamics[1].Lag());
+    const auto ball = truth_at(static_cast<double>(g.stamp_ns()) * 1e-9 + lag);
+    if (!ball) return;
+    spin::GcsState state;
+    state.mirror = {g.command_mirror()[0], g.command_mirror()[1]};
+    errors_px.push_back(spin::ImageOffset(unit, state, *ball).norm());
+  });
+  EXPECT_EQ(commands, r.gcs_commands);
+  ASSERT_GT(errors_px.size(), 150u);
+  std::sort(errors_px.begin(), errors_px.end());
+  const double median = errors_px[errors_px.size() / 2];
+  const double p95 = errors_px[errors_px.size() * 95 / 100];
+  RecordProperty("tracking_commands", std::to_string(tracking));
+  RecordProperty("median_px", std::to_string(median));
+  RecordProperty("p95_px", std::to_string(p95));
+  // Measured 0.27 px median, 3.2 px p95 (the crop is 320 px across).
+  EXPECT_LT(median, 5.0);
+  EXPECT_LT(p95, 10.0);
+  std::filesystem::remove(out);
+  std::filesystem::remove(again);
 }
 
 TEST(ControllerReplayInput, ALogWithoutMasksIsAClearError) {

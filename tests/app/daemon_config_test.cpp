@@ -79,6 +79,12 @@ TEST(DaemonConfig, MistakesNameTheKey) {
   EXPECT_THAT(ErrorOf({"daemon.threads.can.cpus=[-1]"}), HasSubstr("daemon.threads.can.cpus"));
   EXPECT_THAT(ErrorOf({"daemon.can.heartbeat_timeout=0.05"}), HasSubstr("heartbeat_ms"));
   EXPECT_THAT(ErrorOf({"daemon.supervisor.stale_after=0.01"}), HasSubstr("period"));
+  EXPECT_THAT(ErrorOf({"daemon.gcs.ports=[5000,5001]"}),
+              AllOf(HasSubstr("daemon.gcs.ports"), HasSubstr("one port per unit of gcs.units (3)"),
+                    HasSubstr("got 2")));
+  EXPECT_THAT(ErrorOf({"daemon.gcs.ports=[0,1,2]"}), HasSubstr("daemon.gcs.ports"));
+  EXPECT_THAT(ErrorOf({"daemon.gcs.address=gcs-box"}),
+              AllOf(HasSubstr("daemon.gcs.address"), HasSubstr("IPv4")));
 }
 
 }  // namespace

@@ -200,6 +200,44 @@ TEST(BallTracker, LosesABallItNoLongerSeesAndIgnoresStaleMeasurements) {
   EXPECT_EQ(tracker.state().p, Eigen::Vector3d(1.0, 0.0, 0.3));
 }
 
+// A second tracker restored from a snapshot predicts as the first does, bit for bit (the spin
+// comes along: the Magnus force bends the prediction), and says the same status.
+TEST(BallTracker, ARestoredSnapshotPredictsAsTheOriginal) {
+  const physics::PhysicsParams physics;
+  const physics::BallPredictor predictor(physics);
+  core::Rng rng(5);
+  const physics::BallState start = Shot(predictor, rng);
+  physics::Trajectory truth;
+  predictor.Predict(start, 0.0, 0.2, 0.001, truth);
+  BallTracker tracker(physics, BallTrackerSettings{});
+  tracker.SetSpin(start.w);
+  for (int k = 0; k <= 20; ++k)
+    tracker.Update(k * kPeriod, Noisy(predictor.StateAt(truth, k * kPeriod)->p, rng), kR);
+  BallTracker copy(physics, BallTrackerSettings{});
+  EXPECT_EQ(copy.Status(0.1), TrackStatus::kNone);
+  copy.Restore(tracker.Snapshot());
+  EXPECT_EQ(copy.Status(0.1), TrackStatus::kTracking);
+  EXPECT_EQ(copy.Status(0.3), TrackStatus::kLost);
+  EXPECT_EQ(copy.track_length(), 21u);
+  TrackedBall a, b;
+  ASSERT_TRUE(tracker.StateAt(0.25, a));
+  ASSERT_TRUE(copy.StateAt(0.25, b));
+  EXPECT_EQ(a.p, b.p);
+  EXPECT_EQ(a.v, b.v);
+  EXPECT_EQ(a.covariance, b.covariance);
+  // Without the spin the prediction 150 ms ahead is elsewhere.
+  TrackSnapshot spinless = tracker.Snapshot();
+  spinless.spin.setZero();
+  copy.Restore(spinless);
+  ASSERT_TRUE(copy.StateAt(0.25, b));
+  EXPECT_GT((a.p - b.p).norm(), 1e-3);
+  // Restoring does not allocate.
+  const TrackSnapshot snapshot = tracker.Snapshot();
+  const std::uint64_t before = test::AllocationCount();
+  copy.Restore(snapshot);
+  EXPECT_EQ(test::AllocationCount(), before);
+}
+
 TEST(BallTracker, AnUpdateDoesNotAllocate) {
   const physics::PhysicsParams physics;
   const physics::BallPredictor predictor(physics);

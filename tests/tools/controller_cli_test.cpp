@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <GazeState.h>
 #include <RobotState.h>
 #include <TriangulatedBall.h>
 #include <arpa/inet.h>
@@ -17,8 +18,11 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -28,6 +32,7 @@
 
 #include "ace/io/mcap_reader.hpp"
 #include "ace/msgs/cdr.hpp"
+#include "ace/spin/gcs_link.hpp"
 #include "source_tree.hpp"
 #include "tool_runner.hpp"
 #include "unix_socket.hpp"
@@ -394,6 +399,165 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
     for (int i = 0; i < 3; ++i)
       EXPECT_NEAR(got[trigger][i], p[i], 0.01) << "trigger " << trigger;
   }
+}
+
+// The gcs thread in sim mode, over real UDP: each of the three units' receivers gets the
+// commands at gcs.rate_hz in sequence, none damaged or lost; without a track they look at the
+// home point; every command sent is in the log as /gcs/<k>/state.
+TEST(ControllerCli, TheGcsThreadSendsEveryUnitItsCommandsAndRecordsThem) {
+  std::vector<std::unique_ptr<spin::GcsCommandReceiver>> units;
+  std::string ports;
+  for (std::uint8_t k = 0; k < 3; ++k) {
+    units.push_back(std::make_unique<spin::GcsCommandReceiver>("127.0.0.1", 0, k));
+    ports += (k == 0 ? "" : ",") + std::to_string(units.back()->port());
+  }
+  std::atomic<bool> done{false};
+  std::vector<std::uint64_t> received(3, 0), tracking(3, 0);
+  // Drained as they come: a second of 500 datagrams would overflow a socket's buffer.
+  std::thread drain([&] {
+    while (!done.load()) {
+      for (std::size_t k = 0; k < units.size(); ++k) {
+        units[k]->Receive([&](const spin::GcsCommandDatagram& c) {
+          ++received[k];
+          tracking[k] += c.tracking;
+        });
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  });
+  const auto log = TestDir() / "controller_gcs.mcap";
+  const ToolResult r = RunBinary("ace-controller",
+                                 "--duration 1 --set daemon.telemetry.enabled=false "
+                                 "--set daemon.gcs.ports=[" +
+                                     ports + "] --record " + log.string());
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  done = true;
+  drain.join();
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("gcs: commands at 500 Hz to UDP 127.0.0.1 port(s) " +
+                       ports.substr(0, ports.find(','))),
+            std::string::npos)
+      << r.err;
+  std::size_t commands = 0;
+  const std::size_t at = r.out.find(" gcs commands");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  commands = std::stoul(r.out.substr(r.out.rfind(' ', at - 1) + 1));
+  std::map<std::string, std::size_t> recorded;
+  io::McapReader reader(log);
+  reader.ReadMessages([&](const io::McapMessage& m) {
+    if (m.channel->topic.rfind("/gcs/", 0) != 0) return;
+    msgs::GazeState g;
+    ASSERT_TRUE(msgs::DecodeCdr(m.data, g));
+    EXPECT_FALSE(g.tracking());
+    ++recorded[m.channel->topic];
+  });
+  std::size_t recorded_total = 0;
+  for (std::size_t k = 0; k < units.size(); ++k) {
+    const spin::GcsCommandReceiver& u = *units[k];
+    // A second at 500 Hz, less start-up; without real-time priority a loaded machine may miss
+    // a few deadlines (counted by the timer, not sent).
+    EXPECT_GT(received[k], 400u) << "unit " << k;
+    EXPECT_EQ(tracking[k], 0u) << "unit " << k;
+    EXPECT_EQ(u.sequence().lost(), 0u) << "unit " << k;
+    EXPECT_EQ(u.sequence().stale(), 0u) << "unit " << k;
+    for (int e = 1; e < spin::kGcsLinkErrorCount; ++e)
+      EXPECT_EQ(u.errors(static_cast<spin::GcsLinkError>(e)), 0u) << "unit " << k;
+    EXPECT_EQ(u.wrong_unit(), 0u);
+    EXPECT_EQ(recorded["/gcs/" + std::to_string(k) + "/state"], received[k]) << "unit " << k;
+    recorded_total += recorded["/gcs/" + std::to_string(k) + "/state"];
+  }
+  EXPECT_EQ(recorded_total, commands);
+}
+
+// The perception thread's track reaches the gcs thread: the first 0.4 s of a simulated shot's
+// mask datagrams, sent in real time with their exposure times moved onto the controller's clock
+// (CLOCK_MONOTONIC, as the cameras' trigger clock will be), turn the units from the home point to
+// following the ball.
+TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
+  std::string data;
+  std::vector<std::string> args;
+  for (const std::string& assignment : SourceTreeDataPaths()) {
+    data += "--set " + assignment + " ";
+    args.insert(args.end(), {"--set", assignment});
+  }
+  const auto log = TestDir() / "gcs_masks.mcap";
+  ASSERT_EQ(
+      RunTool(data + "sim run --shots 1 --robot scripted --render cameras --out " + log.string())
+          .status,
+      0);
+  std::map<std::uint64_t, std::vector<std::vector<std::uint8_t>>> frames;  // by trigger
+  {
+    io::McapReader reader(log);
+    reader.ReadMessages([&](const io::McapMessage& m) {
+      if (m.channel->message_encoding != "ace.mask.v1" || m.data.size() < 40) return;
+      std::vector<std::uint8_t> d(m.data.size());
+      std::memcpy(d.data(), m.data.data(), d.size());
+      std::uint64_t trigger = 0;
+      std::memcpy(&trigger, d.data() + 8, 8);  // little-endian, as this machine
+      frames[trigger].push_back(std::move(d));
+    });
+  }
+  ASSERT_GT(frames.size(), 80u);
+
+  std::vector<std::unique_ptr<spin::GcsCommandReceiver>> units;
+  std::string ports;
+  for (std::uint8_t k = 0; k < 3; ++k) {
+    units.push_back(std::make_unique<spin::GcsCommandReceiver>("127.0.0.1", 0, k));
+    ports += (k == 0 ? "" : ",") + std::to_string(units.back()->port());
+  }
+  args.insert(args.end(),
+              {"--set", "daemon.perception.ports=[0]", "--set", "daemon.gcs.ports=[" + ports + "]",
+               "--set", "daemon.telemetry.enabled=false", "--duration", "60"});
+  Controller controller(args);
+  ASSERT_TRUE(controller.WaitFor("mask datagrams on UDP 0.0.0.0 port(s) ", 30)) << controller.err();
+  const std::string err = controller.err();
+  const int port = std::stoi(err.substr(err.find("port(s) ") + 8));
+  const int sender = socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(sender, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(port));
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  const auto monotonic_ns = [] {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  };
+  std::vector<std::uint64_t> tracking(3, 0);
+  const auto drain = [&] {
+    for (std::size_t k = 0; k < units.size(); ++k)
+      units[k]->Receive([&](const spin::GcsCommandDatagram& c) { tracking[k] += c.tracking; });
+  };
+  std::int64_t first_exposure = 0;
+  std::memcpy(&first_exposure, frames.begin()->second.front().data() + 16, 8);
+  const std::int64_t start = monotonic_ns() + 20'000'000;
+  int sent = 0;
+  for (auto& [trigger, frame] : frames) {
+    if (++sent > 80) break;
+    std::int64_t exposure = 0;
+    std::memcpy(&exposure, frame.front().data() + 16, 8);
+    const std::int64_t moved = start + (exposure - first_exposure);
+    // Sent 2 ms after the exposure, as a camera's FPGA would.
+    while (monotonic_ns() < moved + 2'000'000) {
+      drain();
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+    for (auto& d : frame) {
+      std::memcpy(d.data() + 16, &moved, 8);
+      ASSERT_EQ(
+          sendto(sender, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof(to)),
+          static_cast<ssize_t>(d.size()));
+    }
+  }
+  close(sender);
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  drain();
+  controller.Signal(SIGTERM);
+  ASSERT_EQ(controller.Wait(60), 0) << controller.err();
+  // 0.4 s of flight at 500 Hz: 200 commands per unit, less the track's start and any frames the
+  // loaded machine delivered late.
+  for (std::size_t k = 0; k < units.size(); ++k)
+    EXPECT_GT(tracking[k], 100u) << "unit " << k;
 }
 
 TEST(ControllerCli, ConfigurationErrorsExitWithTwoAndNameTheKey) {

@@ -35,13 +35,17 @@ void PrintSummary(const app::DaemonSummary& s) {
   std::printf(
       "ace-controller: %llu cycles, %llu missed; wake-up latency p50 %.0f us, p99 %.0f us, max "
       "%.0f us; period p50 %.0f us, p99 %.0f us, min %.0f us, max %.0f us; recorded %llu, "
-      "dropped %llu; %llu datagrams, %llu frames, %llu points%s%s\n",
+      "dropped %llu; %llu datagrams, %llu frames, %llu points; %llu gcs commands (%llu "
+      "tracking, %llu not sent)%s%s\n",
       static_cast<unsigned long long>(s.cycles), static_cast<unsigned long long>(s.missed_cycles),
       us(s.wake_p50_ns), us(s.wake_p99_ns), us(s.wake_max_ns), us(s.period_p50_ns),
       us(s.period_p99_ns), us(s.period_min_ns), us(s.period_max_ns),
       static_cast<unsigned long long>(s.recorded), static_cast<unsigned long long>(s.dropped),
       static_cast<unsigned long long>(s.datagrams), static_cast<unsigned long long>(s.frames),
-      static_cast<unsigned long long>(s.points), s.fault.empty() ? "" : "; first fault: ", s.fault.c_str());
+      static_cast<unsigned long long>(s.points), static_cast<unsigned long long>(s.gcs_commands),
+      static_cast<unsigned long long>(s.gcs_tracking),
+      static_cast<unsigned long long>(s.gcs_send_failed),
+      s.fault.empty() ? "" : "; first fault: ", s.fault.c_str());
 }
 
 }  // namespace
@@ -93,13 +97,15 @@ int main(int argc, char** argv) {
           record.empty() ? std::nullopt : std::optional<std::filesystem::path>(record));
       std::printf(
           "ace-controller: replayed %s: %llu datagrams, %llu spin measurements, %.3f s of log; "
-          "%llu frames, %llu points, %llu tracked states; %llu cycles; recorded %llu%s%s\n",
+          "%llu frames, %llu points, %llu tracked states; %llu gcs commands; %llu cycles; recorded "
+          "%llu%s%s\n",
           log_in.c_str(), static_cast<unsigned long long>(r.datagrams),
           static_cast<unsigned long long>(r.spin_measurements),
           static_cast<double>(r.end_ns - r.start_ns) * 1e-9,
           static_cast<unsigned long long>(r.frames), static_cast<unsigned long long>(r.points),
-          static_cast<unsigned long long>(r.states), static_cast<unsigned long long>(r.cycles),
-          static_cast<unsigned long long>(r.recorded),
+          static_cast<unsigned long long>(r.states),
+          static_cast<unsigned long long>(r.gcs_commands),
+          static_cast<unsigned long long>(r.cycles), static_cast<unsigned long long>(r.recorded),
           r.fault.empty() ? "" : "; first fault: ", r.fault.c_str());
       return 0;
     }
@@ -123,6 +129,13 @@ int main(int argc, char** argv) {
         text += (text.empty() ? "" : ", ") + std::to_string(p);
       std::cerr << "ace-controller: perception: mask datagrams on UDP "
                 << config.daemon.perception_address << " port(s) " << text << '\n';
+    }
+    if (!config.daemon.gcs_ports.empty()) {
+      std::string text;
+      for (const std::uint16_t p : config.daemon.gcs_ports)
+        text += (text.empty() ? "" : ", ") + std::to_string(p);
+      std::cerr << "ace-controller: gcs: commands at " << config.gaze.rate_hz << " Hz to UDP "
+                << config.daemon.gcs_address << " port(s) " << text << '\n';
     }
     const std::int64_t end_ns =
         duration > 0 ? clock.NowNs() + static_cast<std::int64_t>(duration * 1e9) : -1;

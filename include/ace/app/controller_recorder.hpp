@@ -1,6 +1,7 @@
 // The daemon's recorder: drains the CAN thread's queues (robot state every cycle, timing and bus
 // diagnostics) into an MCAP log, on its own non-real-time thread, and records the perception's
-// points and tracked states (replay mode: from the replay's one thread). The log's chunks are
+// points and tracked states and the gaze-control units' commands (replay mode: from the replay's
+// one thread). The log's chunks are
 // closed and flushed as they fill, so a killed daemon leaves a log readable to its last full chunk.
 #pragma once
 
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "ace/app/can_cycle.hpp"
+#include "ace/app/gcs_stage.hpp"
 #include "ace/app/perception_stage.hpp"
 #include "ace/io/mcap_writer.hpp"
 
@@ -22,15 +24,19 @@ inline constexpr std::string_view kCanDiagnosticsTopic = "/diagnostics/can";
 class ControllerRecorder {
  public:
   // Opens the log and records the resolved configuration as metadata. Throws
-  // std::runtime_error naming the path.
+  // std::runtime_error naming the path. `gcs_units`: the names of the units whose commands are
+  // recorded (none without a gcs stage).
   ControllerRecorder(const std::filesystem::path& path, const io::McapWriterOptions& options,
-                     const std::string& resolved_yaml, const std::vector<std::string>& bus_names);
+                     const std::string& resolved_yaml, const std::vector<std::string>& bus_names,
+                     const std::vector<std::string>& gcs_units = {});
 
   // Writes everything the queues hold now; returns the messages written.
   std::size_t Drain(CanCycle& cycle);
   // /perception/ball_3d (a triangulated frame) and /perception/ball_state (while tracking),
   // logged at the time the frame was finished.
   void Record(const PerceptionOutput& output);
+  // /gcs/<k>/state, logged at the command's time.
+  void Record(const GcsCommandSample& sample);
   void Close() { writer_.Close(); }
   std::uint64_t written() const { return written_; }
 
@@ -40,6 +46,8 @@ class ControllerRecorder {
   std::uint16_t robot_channel_ = 0;
   std::uint16_t diagnostics_channel_ = 0;
   PerceptionChannels perception_;
+  std::vector<std::string> gcs_units_;
+  std::vector<std::uint16_t> gcs_channels_;
   std::vector<std::byte> buffer_;
   std::uint64_t written_ = 0;
 };

@@ -7,9 +7,10 @@
 // Threads: `can` (the 1 kHz CanCycle on absolute deadlines), `supervisor` (heartbeats,
 // watchdog, status lines), `recorder` (MCAP, when recording), `telemetry` (Fast DDS, when
 // enabled), `perception` (the cameras' mask datagrams over UDP through the PerceptionStage,
-// when daemon.perception.ports is set). The caller's thread waits for signals
-// (tools/controller/main.cpp) and calls RequestStop(). Replay mode does not use this class: it
-// runs the same stages in one thread (controller_replay.hpp).
+// when daemon.perception.ports is set), `gcs` (the gaze-control units' commands at gcs.rate_hz
+// from the perception's newest track, over UDP, when daemon.gcs.ports is set). The caller's thread
+// waits for signals (tools/controller/main.cpp) and calls RequestStop(). Replay mode does not use
+// this class: it runs the same stages in one thread (controller_replay.hpp).
 #pragma once
 
 #include <atomic>
@@ -25,12 +26,14 @@
 #include "ace/app/config.hpp"
 #include "ace/app/controller_recorder.hpp"
 #include "ace/app/controller_telemetry.hpp"
+#include "ace/app/gcs_stage.hpp"
 #include "ace/app/perception_stage.hpp"
 #include "ace/app/supervisor.hpp"
 #include "ace/core/clock.hpp"
 #include "ace/core/mailbox.hpp"
 #include "ace/core/spsc_queue.hpp"
 #include "ace/perception/mask_receiver.hpp"
+#include "ace/spin/gcs_link.hpp"
 
 namespace ace::app {
 
@@ -46,9 +49,12 @@ struct DaemonSummary {
   std::int64_t period_p50_ns = 0, period_p99_ns = 0, period_min_ns = 0, period_max_ns = 0;
   std::uint64_t recorded = 0;
   std::uint64_t dropped = 0;
-  std::uint64_t datagrams = 0;  // mask datagrams received
-  std::uint64_t frames = 0;     // frames the perception finished
-  std::uint64_t points = 0;     // of them, triangulated
+  std::uint64_t datagrams = 0;        // mask datagrams received
+  std::uint64_t frames = 0;           // frames the perception finished
+  std::uint64_t points = 0;           // of them, triangulated
+  std::uint64_t gcs_commands = 0;     // commands computed, all units
+  std::uint64_t gcs_tracking = 0;     // of them, following a tracked ball
+  std::uint64_t gcs_send_failed = 0;  // not sent (the socket refused them)
   bool startup_failed = false;
   std::string fault;  // the first fault of any bus, "" if none
 };
@@ -80,6 +86,7 @@ class Daemon {
   void RecorderThread();
   void TelemetryThread();
   void PerceptionThread();
+  void GcsThread();
 
   AceConfig config_;
   DaemonOptions options_;
@@ -92,18 +99,26 @@ class Daemon {
   Heartbeat* recorder_heartbeat_ = nullptr;
   Heartbeat* telemetry_heartbeat_ = nullptr;
   Heartbeat* perception_heartbeat_ = nullptr;
+  Heartbeat* gcs_heartbeat_ = nullptr;
   std::unique_ptr<perception::MaskReceiver> receiver_;
   std::unique_ptr<PerceptionStage> perception_;
   core::SpscQueue<PerceptionOutput> perception_samples_;  // to the recorder
   core::Mailbox<PerceptionOutput> latest_ball_;           // to telemetry
   std::atomic<std::uint64_t> perception_dropped_{0};
   std::uint64_t frames_ = 0, points_ = 0;  // the perception thread's
+  std::unique_ptr<GcsStage> gcs_;
+  std::vector<std::unique_ptr<spin::GcsCommandSender>> gcs_senders_;  // one per unit
+  core::Mailbox<perception::TrackSnapshot> gcs_track_;                // perception -> gcs
+  core::SpscQueue<GcsCommandSample> gcs_samples_;                     // to the recorder
+  std::atomic<std::uint64_t> gcs_dropped_{0};
+  std::uint64_t gcs_tracking_ = 0;  // the gcs thread's
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> ready_{false};  // every bus configured once
   std::atomic<bool> can_done_{false};
   std::atomic<bool> recorder_done_{false};
   std::atomic<bool> telemetry_done_{false};
   std::atomic<bool> perception_done_{false};
+  std::atomic<bool> gcs_done_{false};
   std::atomic<bool> finished_{false};
   std::vector<std::thread> threads_;
   std::vector<std::string> warnings_;

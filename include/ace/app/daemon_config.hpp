@@ -53,6 +53,12 @@ struct DaemonConfig {
   // The cameras' mask datagrams over UDP (live and sim mode; replay reads them from the log).
   std::string perception_address = "0.0.0.0";
   std::vector<std::uint16_t> perception_ports;  // empty: no perception thread; 0: any free port
+  ThreadConfig gcs_thread;
+  // The gaze-control units' command link (UDP, docs/protocols.md): one port per unit of
+  // gcs.units, in its order, on `gcs_address` (live and sim mode; replay computes the commands
+  // without sending them).
+  std::string gcs_address = "127.0.0.1";
+  std::vector<std::uint16_t> gcs_ports;  // empty: no gcs thread
   bool telemetry = true;
   int telemetry_domain = 0;
   double telemetry_period = 0.01;  // [s]
@@ -74,10 +80,11 @@ struct DaemonConfig {
   std::vector<DriveConfig> drives;  // in the robot's joint order
 };
 
-// Reads the `daemon` section; the drives must name the joints of `joints`, in their order.
-// Throws core::ConfigError naming the key and what was expected.
+// Reads the `daemon` section; the drives must name the joints of `joints`, in their order, and
+// gcs.ports (if any) give one port to each of the `gcs_units` gaze-control units. Throws
+// core::ConfigError naming the key and what was expected.
 DaemonConfig ParseDaemonConfig(const core::ConfigNode& section,
-                               const robot::JointDynamicsConfig& joints);
+                               const robot::JointDynamicsConfig& joints, std::size_t gcs_units);
 
 // The master options of bus `bus` (its drives, timing, load limit).
 io::Cia402MasterOptions MasterOptions(const DaemonConfig& config, std::size_t bus);

@@ -110,6 +110,8 @@ class PerceptionStage {
   const perception::FrameAssemblerCounts& assembly() const { return assembler_.counts(); }
   const perception::BallPipelineCounts& pipeline() const { return pipeline_.counts(); }
   const std::uint64_t* track_updates() const { return track_updates_; }
+  // The track as the last finished frame left it (the sink may snapshot it for the gcs thread).
+  const perception::BallTracker& tracker() const { return pipeline_.tracker(); }
 
  private:
   PerceptionStage(const AceConfig& config, const std::vector<perception::CameraCalibration>& rig,

@@ -58,8 +58,18 @@ struct TrackedBall {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  // of (p, v)
 };
 
-// Not thread-safe (its predictions share a work buffer): one per perception thread. Update and
-// StateAt do not allocate.
+// The track as a value: what another thread's tracker needs to predict as this one would (the gcs
+// thread aims the mirrors with its own copy, fed through a mailbox).
+struct TrackSnapshot {
+  bool tracking = false;
+  TrackedBall state;
+  double last_measurement_t = 0.0;  // [s]
+  Eigen::Vector3d spin = Eigen::Vector3d::Zero();
+  std::uint32_t track_length = 0;
+};
+
+// Not thread-safe (its predictions share a work buffer): one per thread. Update, StateAt,
+// Snapshot and Restore do not allocate.
 class BallTracker {
  public:
   BallTracker(const physics::PhysicsParams& physics, const BallTrackerSettings& settings);
@@ -84,6 +94,10 @@ class BallTracker {
   void PredictTrajectory(double t_end, double sample_dt, physics::Trajectory& out) const;
 
   TrackStatus Status(double now) const;
+  TrackSnapshot Snapshot() const;
+  // Takes another tracker's track (its counts stay this tracker's own): Status, StateAt and
+  // PredictTrajectory then answer as that tracker's would.
+  void Restore(const TrackSnapshot& snapshot);
   // Points taken into the current track since it started (the start's included).
   std::uint32_t track_length() const { return track_length_; }
   const TrackedBall& state() const { return state_; }

@@ -1,0 +1,54 @@
+// The gaze control in the controller (issue 5, deliverable 3): at each tick the newest track the
+// perception published goes into the stage's own tracker (used for predictions only, so the
+// perception's is never shared across threads), and each unit's GazeController turns it into
+// its command. The caller sends the commands (the UDP link, daemon.gcs) and records them as
+// `/gcs/<k>/state`. The daemon's gcs thread runs it at gcs.rate_hz, replay mode on the log's
+// simulated clock. docs/spin.md, "Gaze control in the controller".
+#pragma once
+
+#include <GazeState.h>
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "ace/app/config.hpp"
+#include "ace/perception/ball_tracker.hpp"
+#include "ace/spin/gaze.hpp"
+
+namespace ace::app {
+
+// One unit's command, as it crosses from the gcs thread to the recorder.
+struct GcsCommandSample {
+  std::int64_t stamp_ns = 0;  // when it was computed and sent (process clock)
+  std::uint8_t unit = 0;      // index in gcs.units
+  spin::GazeCommand command;
+};
+
+// `/gcs/<k>/state` of a command the controller sent. Where the mirrors and lens really were, the
+// ball's distance from the crop centre and its blur are not known to the controller: NaN.
+msgs::GazeState ToGazeStateMessage(const GcsCommandSample& sample, const std::string& name);
+
+class GcsStage {
+ public:
+  explicit GcsStage(const AceConfig& config);
+
+  // The perception's newest track; until the first, and while it has none, the units look at
+  // gcs.home_point.
+  void SetTrack(const perception::TrackSnapshot& track) { tracker_.Restore(track); }
+  // Every unit's command at now_ns, in unit order; valid until the next Step. Does not allocate.
+  std::span<const GcsCommandSample> Step(std::int64_t now_ns);
+
+  std::size_t units() const { return controllers_.size(); }
+  const spin::GazeController& controller(std::size_t unit) const { return controllers_[unit]; }
+  std::int64_t period_ns() const { return period_ns_; }
+
+ private:
+  perception::BallTracker tracker_;
+  std::vector<spin::GazeController> controllers_;
+  std::vector<GcsCommandSample> commands_;
+  std::int64_t period_ns_;
+};
+
+}  // namespace ace::app
