@@ -44,6 +44,29 @@ void ControllerRecorder::Record(const PerceptionOutput& output) {
   written_ += perception_.Write(output);
 }
 
+void ControllerRecorder::Record(const ReceivedDatagram& datagram) {
+  // The header's little-endian fields (docs/protocols.md): camera id at 6, exposure at 16.
+  const std::uint8_t* b = datagram.bytes.data();
+  int id = datagram.size >= 8 ? b[6] | (b[7] << 8) : -1;
+  if (id >= 0 && !camera_channels_.count(id) && camera_channels_.size() >= kMaxCameraTopics)
+    id = -1;
+  auto channel = camera_channels_.find(id);
+  if (channel == camera_channels_.end()) {
+    const std::string topic = id >= 0 ? CameraMaskTopic(id) : std::string("/camera/other/mask");
+    channel = camera_channels_.emplace(id, writer_.AddChannel(0, topic, kCameraMaskEncoding)).first;
+  }
+  std::int64_t exposure = datagram.arrival_ns;
+  if (datagram.size >= 24) {
+    std::uint64_t e = 0;
+    for (int i = 0; i < 8; ++i)
+      e |= static_cast<std::uint64_t>(b[16 + i]) << (8 * i);
+    exposure = static_cast<std::int64_t>(e);
+  }
+  writer_.Write(channel->second, LogTime(datagram.arrival_ns), LogTime(exposure),
+                std::as_bytes(std::span(datagram.bytes.data(), datagram.size)));
+  ++written_;
+}
+
 void ControllerRecorder::Record(const GcsCommandSample& sample) {
   msgs::EncodeCdr(ToGazeStateMessage(sample, gcs_units_.at(sample.unit)), buffer_);
   writer_.Write(gcs_channels_.at(sample.unit), LogTime(sample.stamp_ns), LogTime(sample.stamp_ns),

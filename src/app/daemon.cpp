@@ -26,6 +26,7 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       cycle_(std::make_unique<CanCycle>(config_, clock)),
       supervisor_(Ns(config.daemon.stale_after)),
       perception_samples_(config.daemon.recorder_queue),
+      datagram_samples_(config.daemon.recorder_queue),
       gcs_samples_(config.daemon.recorder_queue) {
   std::vector<std::string> gcs_units;
   if (!config_.daemon.gcs_ports.empty()) {
@@ -61,6 +62,21 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
         gcs_track_.Publish();
       }
     });
+    if (recorder_) {
+      // Every datagram as it arrived, so that the session replays (--mode replay --log).
+      perception_->SetDatagramTap([this](std::span<const std::uint8_t> d, std::int64_t now) {
+        ReceivedDatagram& r = received_;
+        if (d.size() > r.bytes.size()) {
+          perception_dropped_.fetch_add(1, std::memory_order_relaxed);
+          return;
+        }
+        r.arrival_ns = now;
+        r.size = static_cast<std::uint16_t>(d.size());
+        std::copy(d.begin(), d.end(), r.bytes.begin());
+        if (!datagram_samples_.TryPush(r))
+          perception_dropped_.fetch_add(1, std::memory_order_relaxed);
+      });
+    }
     if (telemetry_) telemetry_->SetBallSource(&latest_ball_);
   }
   cycle_->EnableRecording(recorder_ != nullptr);
@@ -239,9 +255,12 @@ void Daemon::RecorderThread() {
                       (!gcs_ || gcs_done_.load(std::memory_order_acquire));
     PerceptionOutput o;
     GcsCommandSample g;
+    static thread_local ReceivedDatagram datagram;  // 1.5 kB: not on the stack
     if (!failed) {
       try {
         recorder_->Drain(*cycle_);
+        while (datagram_samples_.TryPop(datagram))
+          recorder_->Record(datagram);
         while (perception_samples_.TryPop(o))
           recorder_->Record(o);
         while (gcs_samples_.TryPop(g))
@@ -255,6 +274,8 @@ void Daemon::RecorderThread() {
     }
     if (failed) {
       cycle_->DiscardRecorded();
+      while (datagram_samples_.TryPop(datagram)) {
+      }
       while (perception_samples_.TryPop(o)) {
       }
       while (gcs_samples_.TryPop(g)) {

@@ -154,7 +154,7 @@ void PerceptionStage::Push(std::span<const std::uint8_t> datagram, std::int64_t 
 
 void PerceptionStage::Receive(perception::MaskReceiver& receiver, std::int64_t now_ns) {
   Drain(now_ns);
-  receiver.Receive(now_ns, assembler_);
+  receiver.Receive(now_ns, assembler_, tap_ ? &tap_ : nullptr);
   Drain(now_ns);
 }
 

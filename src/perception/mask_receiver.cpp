@@ -89,7 +89,8 @@ bool MaskReceiver::Wait(int timeout_ms) {
   return ready > 0;
 }
 
-std::size_t MaskReceiver::Receive(std::int64_t now_ns, FrameAssembler& assembler) {
+std::size_t MaskReceiver::Receive(std::int64_t now_ns, FrameAssembler& assembler,
+                                  const DatagramTap* tap) {
   std::size_t handed = 0;
   for (const int fd : sockets_) {
     for (std::size_t batch = 0; batch < settings_.max_batches; ++batch) {
@@ -112,10 +113,11 @@ std::size_t MaskReceiver::Receive(std::int64_t now_ns, FrameAssembler& assembler
           ++counts_.oversized;
           continue;
         }
-        assembler.Push(
-            {static_cast<const std::uint8_t*>(iovecs_[static_cast<std::size_t>(i)].iov_base),
-             m.msg_len},
-            now_ns);
+        const std::span<const std::uint8_t> datagram(
+            static_cast<const std::uint8_t*>(iovecs_[static_cast<std::size_t>(i)].iov_base),
+            m.msg_len);
+        if (tap != nullptr) (*tap)(datagram, now_ns);
+        assembler.Push(datagram, now_ns);
         ++counts_.datagrams;
         ++handed;
       }

@@ -100,7 +100,7 @@ TEST(MaskReceiver, DatagramsOnTwoPortsBecomeFrames) {
   EXPECT_EQ(receiver.Receive(0, assembler), 0u);
 }
 
-TEST(MaskReceiver, OversizedAndMalformedDatagramsAreCounted) {
+TEST(MaskReceiver, OversizedAndMalformedDatagramsAreCountedAndTheTapSeesWhatIsHandedOn) {
   MaskReceiverSettings settings = Loopback(1);
   settings.max_datagram = 1472;
   MaskReceiver receiver(settings);
@@ -111,12 +111,20 @@ TEST(MaskReceiver, OversizedAndMalformedDatagramsAreCounted) {
   sender.Send(receiver.ports()[0], std::vector<std::uint8_t>(1473, 0x41));  // one byte too long
   sender.Send(receiver.ports()[0], std::vector<std::uint8_t>(1472, 0x41));  // fits; not a mask
   sender.Send(receiver.ports()[0], {});                                     // empty
+  // The tap (the controller's recording) sees what the assembler gets, malformed or not, at the
+  // arrival time given; not the oversized one.
+  std::vector<std::size_t> tapped;
+  const DatagramTap tap = [&](std::span<const std::uint8_t> d, std::int64_t now) {
+    EXPECT_EQ(now, 77);
+    tapped.push_back(d.size());
+  };
   std::size_t seen = 0;
   for (int attempt = 0;
        attempt < 100 && receiver.counts().datagrams + receiver.counts().oversized < 3; ++attempt) {
-    if (receiver.Wait(100)) seen += receiver.Receive(0, assembler);
+    if (receiver.Wait(100)) seen += receiver.Receive(77, assembler, &tap);
   }
   EXPECT_EQ(seen, 2u);
+  EXPECT_EQ(tapped, (std::vector<std::size_t>{1472, 0}));
   EXPECT_EQ(receiver.counts().oversized, 1u);
   EXPECT_EQ(receiver.counts().errors, 0u);
   EXPECT_EQ(assembler.counts().decode_errors[static_cast<int>(MaskPacketError::kBadMagic)], 1u);

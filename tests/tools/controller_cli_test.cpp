@@ -300,7 +300,8 @@ TEST(ControllerCli, ReplaysALogTheSameEveryTimeAndTheDiffSaysWhereNot) {
 // The perception thread in sim mode, fed over real UDP: thirty frames' mask datagrams come out
 // as recorded /perception/ball_3d points, the same frames and (within 1 cm: without the earlier
 // frames' track, the candidates may be chosen otherwise) the same positions as the offline
-// replay of the whole log gives; and the tracked ball goes out on DDS as they come.
+// replay of the whole log gives; the tracked ball goes out on DDS as they come; and the
+// recorded log replays to the same points and states.
 TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
   std::vector<std::string> data_args;
   std::string data;
@@ -399,6 +400,33 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
     for (int i = 0; i < 3; ++i)
       EXPECT_NEAR(got[trigger][i], p[i], 0.01) << "trigger " << trigger;
   }
+
+  // The log holds every datagram as it arrived, so the session replays: the replay's points and
+  // states are the live run's, byte for byte.
+  std::size_t sent = 0;
+  for (const auto& [trigger, frame] : datagrams)
+    sent += frame.size();
+  const auto replayed = TestDir() / "udp_replayed.mcap";
+  ASSERT_EQ(RunBinary("ace-controller", data + "--mode replay --log " + recorded.string() +
+                                            " --record " + replayed.string())
+                .status,
+            0);
+  std::map<std::string, std::vector<std::vector<std::byte>>> live, replay;
+  std::size_t recorded_datagrams = 0;
+  io::McapReader(recorded).ReadMessages([&](const io::McapMessage& m) {
+    if (m.channel->topic.rfind("/camera/", 0) == 0) ++recorded_datagrams;
+    if (m.channel->topic.rfind("/perception/", 0) == 0)
+      live[m.channel->topic].emplace_back(m.data.begin(), m.data.end());
+  });
+  io::McapReader(replayed).ReadMessages([&](const io::McapMessage& m) {
+    if (m.channel->topic.rfind("/perception/", 0) == 0)
+      replay[m.channel->topic].emplace_back(m.data.begin(), m.data.end());
+  });
+  EXPECT_EQ(recorded_datagrams, sent);
+  ASSERT_EQ(live["/perception/ball_3d"].size(), 30u);
+  EXPECT_TRUE(live["/perception/ball_3d"] == replay["/perception/ball_3d"]);
+  EXPECT_FALSE(live["/perception/ball_state"].empty());
+  EXPECT_TRUE(live["/perception/ball_state"] == replay["/perception/ball_state"]);
 }
 
 // The gcs thread in sim mode, over real UDP: each of the three units' receivers gets the

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -35,6 +36,10 @@ class ControllerRecorder {
   // /perception/ball_3d (a triangulated frame) and /perception/ball_state (while tracking),
   // logged at the time the frame was finished.
   void Record(const PerceptionOutput& output);
+  // /camera/<id>/mask (the id from the datagram's header; /camera/other/mask for a datagram too
+  // short for one, or beyond the first kMaxCameraTopics ids), logged at its arrival, published
+  // at its exposure time: the input of a replay.
+  void Record(const ReceivedDatagram& datagram);
   // /gcs/<k>/state, logged at the command's time.
   void Record(const GcsCommandSample& sample);
   void Close() { writer_.Close(); }
@@ -46,6 +51,8 @@ class ControllerRecorder {
   std::uint16_t robot_channel_ = 0;
   std::uint16_t diagnostics_channel_ = 0;
   PerceptionChannels perception_;
+  static constexpr std::size_t kMaxCameraTopics = 64;
+  std::map<int, std::uint16_t> camera_channels_;  // by id; -1: other
   std::vector<std::string> gcs_units_;
   std::vector<std::uint16_t> gcs_channels_;
   std::vector<std::byte> buffer_;

@@ -103,9 +103,11 @@ class Daemon {
   std::unique_ptr<perception::MaskReceiver> receiver_;
   std::unique_ptr<PerceptionStage> perception_;
   core::SpscQueue<PerceptionOutput> perception_samples_;  // to the recorder
+  core::SpscQueue<ReceivedDatagram> datagram_samples_;    // to the recorder
   core::Mailbox<PerceptionOutput> latest_ball_;           // to telemetry
   std::atomic<std::uint64_t> perception_dropped_{0};
   std::uint64_t frames_ = 0, points_ = 0;  // the perception thread's
+  ReceivedDatagram received_;              // the perception thread's, for the tap
   std::unique_ptr<GcsStage> gcs_;
   std::vector<std::unique_ptr<spin::GcsCommandSender>> gcs_senders_;  // one per unit
   core::Mailbox<perception::TrackSnapshot> gcs_track_;                // perception -> gcs

@@ -8,6 +8,7 @@
 #include <TrackedBall.h>
 #include <TriangulatedBall.h>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -25,6 +26,7 @@
 #include "ace/perception/ball_pipeline.hpp"
 #include "ace/perception/camera_model.hpp"
 #include "ace/perception/frame_assembler.hpp"
+#include "ace/perception/mask_packet.hpp"
 #include "ace/perception/mask_receiver.hpp"
 
 namespace ace::app {
@@ -53,6 +55,15 @@ struct PerceptionInputs {
 PerceptionInputs ReadPerceptionInputs(
     const std::filesystem::path& in, const std::set<int>& dropped = {},
     const std::function<void(const io::McapMessage&)>& other = {});
+
+// One datagram as it arrived, for the recorder (a value: it crosses threads through a bounded
+// queue). Datagrams up to the standard MTU's payload fit; a larger one (jumbo frames) is not
+// recorded, and counted as a recorder drop.
+struct ReceivedDatagram {
+  std::int64_t arrival_ns = 0;
+  std::uint16_t size = 0;
+  std::array<std::uint8_t, perception::kDefaultMaskDatagramBytes> bytes{};
+};
 
 // What one finished frame gave: a value (no pointers, nothing allocated), so that it can cross
 // from the perception thread to the recorder and telemetry through bounded queues.
@@ -101,7 +112,9 @@ class PerceptionStage {
   void Push(std::span<const std::uint8_t> datagram, std::int64_t now_ns);
   void SetSpin(const Eigen::Vector3d& w, std::int64_t now_ns);
   // Everything the receiver's sockets hold, arriving at `now_ns`, and the frames it finishes.
+  // Each datagram is shown to the tap first, if one is set.
   void Receive(perception::MaskReceiver& receiver, std::int64_t now_ns);
+  void SetDatagramTap(perception::DatagramTap tap) { tap_ = std::move(tap); }
   // Finishes every frame whose deadline is at or before `now_ns`.
   void Drain(std::int64_t now_ns);
   // Finishes the frames still waiting: their deadlines, all passed by the last arrival's.
@@ -122,6 +135,7 @@ class PerceptionStage {
   perception::FrameAssembler assembler_;
   perception::BallPipeline pipeline_;
   Sink sink_;
+  perception::DatagramTap tap_;
   std::uint64_t track_updates_[perception::kTrackUpdateCount] = {};
 };
 

@@ -7,6 +7,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -34,6 +36,11 @@ struct MaskReceiverCounts {
   int last_errno = 0;
 };
 
+// Sees every datagram the receiver hands to the assembler, just before it does (the controller
+// records a live session's datagrams with it, so that the session replays).
+using DatagramTap =
+    std::function<void(std::span<const std::uint8_t> datagram, std::int64_t now_ns)>;
+
 class MaskReceiver {
  public:
   // Opens and binds every port. Throws std::system_error naming the address and port.
@@ -49,9 +56,11 @@ class MaskReceiver {
   // true if one is waiting. EINTR counts as a wake-up without data.
   bool Wait(int timeout_ms);
 
-  // Reads every datagram waiting on every socket into the assembler, as arrived at `now_ns`.
-  // Returns how many were handed on. Does not block or allocate.
-  std::size_t Receive(std::int64_t now_ns, FrameAssembler& assembler);
+  // Reads every datagram waiting on every socket into the assembler, as arrived at `now_ns`, each
+  // shown to `tap` first if one is given. Returns how many were handed on. Does not block or
+  // allocate (nor may the tap).
+  std::size_t Receive(std::int64_t now_ns, FrameAssembler& assembler,
+                      const DatagramTap* tap = nullptr);
 
   const MaskReceiverCounts& counts() const { return counts_; }
 
