@@ -246,6 +246,7 @@ daemon:                    # ace-controller (docs/operations.md)
     telemetry:  {priority: 0, cpus: []}
     perception: {priority: 70, cpus: []}
     gcs:        {priority: 60, cpus: []}
+    court:      {priority: 0, cpus: []}
   supervisor:
     period: 0.02           # how often heartbeats are checked and WATCHDOG=1 sent [s]
     stale_after: 0.1       # a thread whose heartbeat is older than this is stale: no WATCHDOG=1 [s]
@@ -276,6 +277,8 @@ daemon:                    # ace-controller (docs/operations.md)
   perception:              # the cameras' mask datagrams over UDP (live and sim; replay reads them from --log)
     address: 0.0.0.0       # the IPv4 address the receiver binds
     ports: []              # one UDP port per stream ([] = no perception thread; 0 = any free port, for tests)
+  court:                   # sim mode: the simulator's shots in real time, its cameras' datagrams to daemon.perception.ports
+    enabled: false
   gcs:                     # the gaze-control units' command link: UDP datagrams at gcs.rate_hz (docs/protocols.md)
     address: 127.0.0.1     # the IPv4 address of the units (live) or of their simulator (sim)
     ports: []              # one UDP port per unit of gcs.units, in its order ([] = no gcs thread)

@@ -3,7 +3,8 @@
 #
 #   tools/dev.sh test    install missing packages, build (Release and ASan+UBSan), run ctest
 #   tools/dev.sh demo    install missing packages, build Release, run the embedded-default demo
-#                        (a predicted rally, then 20 simulated episodes with the robot)
+#                        (a predicted rally, 20 simulated episodes with the robot, then
+#                        ace-controller in sim mode for 5 s against the simulated court)
 #   tools/dev.sh build   install missing packages, build Release only
 #   tools/dev.sh install build Release, install ace-controller and ace-tool, the robot files, the
 #                        configuration overlay (kept if present) and the systemd unit
@@ -106,7 +107,12 @@ case "$cmd" in
     "$release_dir/bin/ace-tool" demo --output build/ace-demo.mcap "$@"
     # Then the simulated court with the robot: 20 episodes of the scripted striker, recorded.
     echo
-    exec "$release_dir/bin/ace-tool" sim run --shots 20 --robot scripted --out build/ace-sim.mcap
+    "$release_dir/bin/ace-tool" sim run --shots 20 --robot scripted --out build/ace-sim.mcap
+    # Then the daemon in sim mode for 5 s: the court's shots in real time, the cameras' datagrams
+    # over UDP into its perception thread, the CAN cycle on the simulated drives, recorded.
+    echo
+    exec "$release_dir/bin/ace-controller" --duration 5 --set daemon.perception.ports=[0] \
+      --set daemon.court.enabled=true --record build/ace-controller-sim.mcap
     ;;
   *)
     echo "usage: tools/dev.sh {test|demo|build|install}" >&2

@@ -78,6 +78,8 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       });
     }
     if (telemetry_) telemetry_->SetBallSource(&latest_ball_);
+    if (config_.daemon.court)
+      court_ = std::make_unique<SimCourt>(config_, receiver_->ports(), clock);
   }
   cycle_->EnableRecording(recorder_ != nullptr);
   can_heartbeat_ = &supervisor_.Register("can");
@@ -85,6 +87,7 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
   if (telemetry_) telemetry_heartbeat_ = &supervisor_.Register("telemetry");
   if (perception_) perception_heartbeat_ = &supervisor_.Register("perception");
   if (gcs_) gcs_heartbeat_ = &supervisor_.Register("gcs");
+  if (court_) court_heartbeat_ = &supervisor_.Register("court");
 }
 
 std::vector<std::uint16_t> Daemon::perception_ports() const {
@@ -148,6 +151,13 @@ std::vector<std::string> Daemon::Start() {
       PerceptionThread();
     });
   }
+  if (court_) {
+    ++expected;
+    threads_.emplace_back([this, set_up, &d] {
+      set_up("court", d.court_thread, 0);
+      CourtThread();
+    });
+  }
   if (gcs_) {
     ++expected;
     threads_.emplace_back([this, set_up, &d] {
@@ -206,7 +216,9 @@ void Daemon::PerceptionThread() {
   constexpr int kWaitMs = 1;
   constexpr int kFinalPasses = 16;  // of up to max_batches x batch datagrams per socket each
   for (;;) {
-    const bool last = can_done_.load(std::memory_order_acquire);
+    // (sim mode's court may send until it sees the stop: its datagrams are read too)
+    const bool last = can_done_.load(std::memory_order_acquire) &&
+                      (!court_ || court_done_.load(std::memory_order_acquire));
     receiver_->Wait(kWaitMs);
     const std::int64_t now = clock_->NowNs();
     perception_heartbeat_->Beat(now);
@@ -241,6 +253,16 @@ void Daemon::GcsThread() {
     if (can_done_.load(std::memory_order_acquire)) break;
   }
   gcs_done_.store(true, std::memory_order_release);
+}
+
+void Daemon::CourtThread() {
+  try {
+    court_->Run(stop_requested_, [this](std::int64_t now) { court_heartbeat_->Beat(now); });
+  } catch (const std::exception& e) {
+    // The simulated court is not worth the (simulated) robot: say so, and go on without balls.
+    std::fprintf(stderr, "ace-controller: sim court stopped: %s\n", e.what());
+  }
+  court_done_.store(true, std::memory_order_release);
 }
 
 void Daemon::RecorderThread() {
@@ -365,8 +387,9 @@ void Daemon::SupervisorThread() {
     const bool perception_finished =
         !perception_ || perception_done_.load(std::memory_order_acquire);
     const bool gcs_finished = !gcs_ || gcs_done_.load(std::memory_order_acquire);
+    const bool court_finished = !court_ || court_done_.load(std::memory_order_acquire);
     if (can_done_.load(std::memory_order_acquire) && recorder_finished && telemetry_finished &&
-        perception_finished && gcs_finished) {
+        perception_finished && gcs_finished && court_finished) {
       break;
     }
   }
@@ -398,6 +421,10 @@ DaemonSummary Daemon::Join() {
       summary_.gcs_send_failed += gcs_senders_[k]->dropped();
     }
     summary_.gcs_tracking = gcs_tracking_;
+  }
+  if (court_) {
+    summary_.court_episodes = court_->counts().episodes;
+    summary_.court_datagrams = court_->counts().datagrams;
   }
   summary_.fault = summary_fault_;
   return summary_;

@@ -41,6 +41,7 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section, const robot::JointDyna
   c.telemetry_thread = ParseThread(threads.Child("telemetry"));
   c.perception_thread = ParseThread(threads.Child("perception"));
   c.gcs_thread = ParseThread(threads.Child("gcs"));
+  c.court_thread = ParseThread(threads.Child("court"));
   threads.ExpectNoOtherKeys();
 
   const ConfigNode supervisor = section.Child("supervisor");
@@ -66,6 +67,19 @@ DaemonConfig ParseDaemonConfig(const ConfigNode& section, const robot::JointDyna
   for (const std::int64_t port : perception.IntegerList("ports", 0, 65535))
     c.perception_ports.push_back(static_cast<std::uint16_t>(port));
   perception.ExpectNoOtherKeys();
+
+  const ConfigNode court = section.Child("court");
+  c.court = court.Bool("enabled");
+  court.ExpectNoOtherKeys();
+  if (c.court && c.mode != DaemonMode::kSim) {
+    throw ConfigError(court.path() + ".enabled: the court is sim mode's (daemon.mode is " + mode +
+                      ")");
+  }
+  if (c.court && c.perception_ports.empty()) {
+    throw ConfigError(court.path() +
+                      ".enabled: expected daemon.perception.ports set (the court sends the "
+                      "cameras' datagrams there)");
+  }
 
   const ConfigNode gcs = section.Child("gcs");
   c.gcs_address = gcs.String("address");

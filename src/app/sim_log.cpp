@@ -26,77 +26,31 @@ void SimLogWriter::EnableCameraMasks(std::vector<perception::CameraModel> rig,
                                      const sim::CameraMasksConfig& config, double command_period,
                                      double ball_radius, const sim::WorldRobotConfig& robot,
                                      std::uint64_t seed) {
-  const double ratio = config.period / command_period;
-  const auto periods = static_cast<std::int64_t>(std::llround(ratio));
-  if (periods < 1 || std::abs(ratio - static_cast<double>(periods)) > 1e-9 * ratio) {
-    throw core::ConfigError("sim.cameras.period: expected a multiple of the command period (" +
-                            std::to_string(command_period) + " s)");
-  }
   CameraMasks m;
-  m.config = config;
-  m.periods_per_trigger = periods;
-  m.command_period = command_period;
-  m.racket_radius = robot.racket.radius;
-  m.collision = std::make_unique<robot::CollisionModel>(robot.urdf, robot.collision);
-  m.ball_radius = ball_radius;
   for (const perception::CameraModel& camera : rig) {
     m.channels.push_back(
         writer_.AddChannel(0, CameraMaskTopic(camera.calibration().id), kCameraMaskEncoding));
   }
-  m.renderer = std::make_unique<sim::CameraMaskRenderer>(std::move(rig), config.masks, seed);
+  m.rig = std::make_unique<sim::RigMasks>(std::move(rig), config, command_period, ball_radius,
+                                          robot, seed);
   masks_ = std::move(m);
 }
 
 void SimLogWriter::RecordMasks(double t, const physics::BallState& ball,
                                const sim::RobotState& robot) {
-  // Triggers on the cameras' grid of the simulator's clock: t = k T, counted from 0.
-  const std::int64_t step = std::llround(t / masks_->command_period);
-  if (step % masks_->periods_per_trigger != 0) return;
-  const auto trigger = static_cast<std::uint64_t>(step / masks_->periods_per_trigger);
-  // (a truth time reported twice, were an episode to start where the last ended, renders once)
-  if (masks_->last_trigger && trigger <= *masks_->last_trigger) return;
-  masks_->last_trigger = trigger;
-  sim::RacketDisc racket;
-  racket.centre = robot.racket.translation();
-  racket.normal = robot.racket.linear().col(2);
-  racket.radius = masks_->racket_radius;
-  masks_->collision->PosedShapes(robot.q, masks_->posed);
-  masks_->capsules.clear();
-  masks_->boxes.clear();
-  for (const robot::CollisionModel::PosedShape& s : masks_->posed) {
-    using Kind = robot::CollisionShape::Kind;
-    if (s.shape->kind == Kind::kCapsule) masks_->capsules.push_back(s.shape->capsule);
-    if (s.shape->kind == Kind::kBox && s.body != "racket") masks_->boxes.push_back(s.shape->box);
-  }
-  sim::CameraOccluders occluders;
-  occluders.capsules = masks_->capsules;
-  occluders.boxes = masks_->boxes;
-  occluders.discs = std::span(&racket, 1);
-  const std::int64_t exposure = ToNanoseconds(t);
-  const std::int64_t arrival = ToNanoseconds(t + masks_->config.latency);
-  const auto& cameras = masks_->renderer->cameras();
-  for (std::size_t k = 0; k < cameras.size(); ++k) {
-    masks_->renderer->Render(k, ball.p, ball.v, masks_->ball_radius, occluders, masks_->runs);
-    perception::MaskHeader header;
-    const perception::CameraCalibration& c = cameras[k].calibration();
-    header.camera_id = static_cast<std::uint16_t>(c.id);
-    header.trigger_index = trigger;
-    header.exposure_ns = exposure;
-    header.width = static_cast<std::uint16_t>(c.width);
-    header.height = static_cast<std::uint16_t>(c.height);
-    for (auto& datagram :
-         perception::EncodeMask(header, masks_->runs, masks_->config.max_datagram)) {
-      masks_->pending.push_back(
-          {LogTime(arrival), LogTime(exposure), masks_->channels[k], std::move(datagram)});
-    }
-  }
+  masks_->rendered.clear();
+  if (!masks_->rig->Render(t, ball, robot, masks_->rendered)) return;
+  for (sim::RigDatagram& d : masks_->rendered)
+    masks_->pending.push_back(std::move(d));
 }
 
 void SimLogWriter::FlushMasks(std::optional<std::uint64_t> log_time) {
   if (!masks_) return;
-  while (!masks_->pending.empty() && (!log_time || masks_->pending.front().arrival <= *log_time)) {
-    const CameraMasks::Pending& p = masks_->pending.front();
-    writer_.Write(p.channel, p.arrival, p.exposure, std::as_bytes(std::span(p.datagram)));
+  while (!masks_->pending.empty() &&
+         (!log_time || LogTime(masks_->pending.front().arrival_ns) <= *log_time)) {
+    const sim::RigDatagram& p = masks_->pending.front();
+    writer_.Write(masks_->channels[p.camera], LogTime(p.arrival_ns), LogTime(p.exposure_ns),
+                  std::as_bytes(std::span(p.bytes)));
     masks_->pending.pop_front();
   }
 }

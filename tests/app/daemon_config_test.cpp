@@ -83,6 +83,11 @@ TEST(DaemonConfig, MistakesNameTheKey) {
               AllOf(HasSubstr("daemon.gcs.ports"), HasSubstr("one port per unit of gcs.units (3)"),
                     HasSubstr("got 2")));
   EXPECT_THAT(ErrorOf({"daemon.gcs.ports=[0,1,2]"}), HasSubstr("daemon.gcs.ports"));
+  EXPECT_THAT(ErrorOf({"daemon.court.enabled=true"}),
+              AllOf(HasSubstr("daemon.court.enabled"), HasSubstr("daemon.perception.ports")));
+  EXPECT_THAT(ErrorOf({"daemon.court.enabled=true", "daemon.perception.ports=[0]",
+                       "daemon.mode=live"}),
+              AllOf(HasSubstr("daemon.court.enabled"), HasSubstr("sim mode"), HasSubstr("live")));
   EXPECT_THAT(ErrorOf({"daemon.gcs.address=gcs-box"}),
               AllOf(HasSubstr("daemon.gcs.address"), HasSubstr("IPv4")));
 }

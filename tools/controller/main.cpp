@@ -36,7 +36,7 @@ void PrintSummary(const app::DaemonSummary& s) {
       "ace-controller: %llu cycles, %llu missed; wake-up latency p50 %.0f us, p99 %.0f us, max "
       "%.0f us; period p50 %.0f us, p99 %.0f us, min %.0f us, max %.0f us; recorded %llu, "
       "dropped %llu; %llu datagrams, %llu frames, %llu points; %llu gcs commands (%llu "
-      "tracking, %llu not sent)%s%s\n",
+      "tracking, %llu not sent); court: %llu shots, %llu datagrams%s%s\n",
       static_cast<unsigned long long>(s.cycles), static_cast<unsigned long long>(s.missed_cycles),
       us(s.wake_p50_ns), us(s.wake_p99_ns), us(s.wake_max_ns), us(s.period_p50_ns),
       us(s.period_p99_ns), us(s.period_min_ns), us(s.period_max_ns),
@@ -45,6 +45,8 @@ void PrintSummary(const app::DaemonSummary& s) {
       static_cast<unsigned long long>(s.points), static_cast<unsigned long long>(s.gcs_commands),
       static_cast<unsigned long long>(s.gcs_tracking),
       static_cast<unsigned long long>(s.gcs_send_failed),
+      static_cast<unsigned long long>(s.court_episodes),
+      static_cast<unsigned long long>(s.court_datagrams),
       s.fault.empty() ? "" : "; first fault: ", s.fault.c_str());
 }
 

@@ -8,7 +8,8 @@
 // watchdog, status lines), `recorder` (MCAP, when recording), `telemetry` (Fast DDS, when
 // enabled), `perception` (the cameras' mask datagrams over UDP through the PerceptionStage,
 // when daemon.perception.ports is set), `gcs` (the gaze-control units' commands at gcs.rate_hz
-// from the perception's newest track, over UDP, when daemon.gcs.ports is set). The caller's thread
+// from the perception's newest track, over UDP, when daemon.gcs.ports is set), `court` (sim
+// mode's simulated shots and cameras, when daemon.court.enabled). The caller's thread
 // waits for signals (tools/controller/main.cpp) and calls RequestStop(). Replay mode does not use
 // this class: it runs the same stages in one thread (controller_replay.hpp).
 #pragma once
@@ -28,6 +29,7 @@
 #include "ace/app/controller_telemetry.hpp"
 #include "ace/app/gcs_stage.hpp"
 #include "ace/app/perception_stage.hpp"
+#include "ace/app/sim_court.hpp"
 #include "ace/app/supervisor.hpp"
 #include "ace/core/clock.hpp"
 #include "ace/core/mailbox.hpp"
@@ -55,6 +57,8 @@ struct DaemonSummary {
   std::uint64_t gcs_commands = 0;     // commands computed, all units
   std::uint64_t gcs_tracking = 0;     // of them, following a tracked ball
   std::uint64_t gcs_send_failed = 0;  // not sent (the socket refused them)
+  std::uint64_t court_episodes = 0;   // sim mode's court: shots played
+  std::uint64_t court_datagrams = 0;  // and the cameras' datagrams it sent
   bool startup_failed = false;
   std::string fault;  // the first fault of any bus, "" if none
 };
@@ -87,6 +91,7 @@ class Daemon {
   void TelemetryThread();
   void PerceptionThread();
   void GcsThread();
+  void CourtThread();
 
   AceConfig config_;
   DaemonOptions options_;
@@ -100,6 +105,7 @@ class Daemon {
   Heartbeat* telemetry_heartbeat_ = nullptr;
   Heartbeat* perception_heartbeat_ = nullptr;
   Heartbeat* gcs_heartbeat_ = nullptr;
+  Heartbeat* court_heartbeat_ = nullptr;
   std::unique_ptr<perception::MaskReceiver> receiver_;
   std::unique_ptr<PerceptionStage> perception_;
   core::SpscQueue<PerceptionOutput> perception_samples_;  // to the recorder
@@ -108,6 +114,7 @@ class Daemon {
   std::atomic<std::uint64_t> perception_dropped_{0};
   std::uint64_t frames_ = 0, points_ = 0;  // the perception thread's
   ReceivedDatagram received_;              // the perception thread's, for the tap
+  std::unique_ptr<SimCourt> court_;
   std::unique_ptr<GcsStage> gcs_;
   std::vector<std::unique_ptr<spin::GcsCommandSender>> gcs_senders_;  // one per unit
   core::Mailbox<perception::TrackSnapshot> gcs_track_;                // perception -> gcs
@@ -121,6 +128,7 @@ class Daemon {
   std::atomic<bool> telemetry_done_{false};
   std::atomic<bool> perception_done_{false};
   std::atomic<bool> gcs_done_{false};
+  std::atomic<bool> court_done_{false};
   std::atomic<bool> finished_{false};
   std::vector<std::thread> threads_;
   std::vector<std::string> warnings_;

@@ -54,6 +54,10 @@ struct DaemonConfig {
   std::string perception_address = "0.0.0.0";
   std::vector<std::uint16_t> perception_ports;  // empty: no perception thread; 0: any free port
   ThreadConfig gcs_thread;
+  ThreadConfig court_thread;
+  // Sim mode's court (app::SimCourt): the simulator's shots in real time, the cameras' datagrams
+  // to the perception's ports over loopback UDP.
+  bool court = false;
   // The gaze-control units' command link (UDP, docs/protocols.md): one port per unit of
   // gcs.units, in its order, on `gcs_address` (live and sim mode; replay computes the commands
   // without sending them).

@@ -18,6 +18,7 @@
 #include "ace/sim/camera_masks.hpp"
 #include "ace/sim/episode.hpp"
 #include "ace/sim/gcs_event_cameras.hpp"
+#include "ace/sim/rig_masks.hpp"
 #include "ace/spin/evt3.hpp"
 
 namespace ace::app {
@@ -88,26 +89,10 @@ class SimLogWriter : public sim::EpisodeObserver {
   std::vector<std::byte> buffer_;  // reused for every message
 
   struct CameraMasks {
-    sim::CameraMasksConfig config;
-    std::int64_t periods_per_trigger = 0;  // command periods
-    double command_period = 0.0;
-    double racket_radius = 0.0;
-    double ball_radius = 0.0;
-    std::unique_ptr<robot::CollisionModel> collision;
-    std::vector<robot::CollisionModel::PosedShape> posed;
-    std::vector<robot::Capsule> capsules;
-    std::vector<robot::Box> boxes;
-    std::optional<std::uint64_t> last_trigger;
-    std::unique_ptr<sim::CameraMaskRenderer> renderer;
+    std::unique_ptr<sim::RigMasks> rig;
     std::vector<std::uint16_t> channels;  // per camera
-    std::vector<perception::MaskRun> runs;
-    struct Pending {
-      std::uint64_t arrival = 0;
-      std::uint64_t exposure = 0;
-      std::uint16_t channel = 0;
-      std::vector<std::uint8_t> datagram;
-    };
-    std::deque<Pending> pending;  // rendered, written once the log reaches their arrival
+    std::vector<sim::RigDatagram> rendered;
+    std::deque<sim::RigDatagram> pending;  // rendered, written once the log reaches their arrival
   };
   std::optional<CameraMasks> masks_;
 

@@ -1,0 +1,71 @@
+// Sim mode's court (daemon.court): the simulator's episodes, one shot after another drawn as
+// `ace-tool sim run` draws them, flown in real time on the process clock, and every camera's
+// mask datagrams sent over UDP to the perception thread's ports at their arrival times, stamped
+// on the process clock as the FPGAs' trigger clock would stamp them. So sim mode runs the same
+// perception (and gaze control) as live, from the same packets. The robot in the simulated world
+// holds its ready pose: the daemon's drives join it with the policy (issue 9). docs/operations.md,
+// "Sim mode's court".
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ace/app/config.hpp"
+#include "ace/core/clock.hpp"
+#include "ace/sim/episode.hpp"
+#include "ace/sim/rig_masks.hpp"
+
+namespace ace::app {
+
+struct SimCourtCounts {
+  std::uint64_t episodes = 0;
+  std::uint64_t datagrams = 0;    // sent
+  std::uint64_t send_failed = 0;  // the socket refused them (counted, not retried)
+};
+
+class SimCourt : public sim::EpisodeObserver {
+ public:
+  // Sends camera k's datagrams to ports[k % ports.size()] on 127.0.0.1. Throws std::system_error
+  // for the socket, and as the simulator and the rig for the configuration and its files.
+  SimCourt(const AceConfig& config, const std::vector<std::uint16_t>& ports, core::Clock& clock);
+  ~SimCourt() override;
+  SimCourt(const SimCourt&) = delete;
+  SimCourt& operator=(const SimCourt&) = delete;
+
+  // Episodes until `stop` is set (then the episode under way runs out unpaced and unsent).
+  // `beat` is called at every simulation step, with the process clock's time.
+  template <class Beat>
+  void Run(const std::atomic<bool>& stop, Beat&& beat) {
+    stop_ = &stop;
+    beat_ = [&beat](std::int64_t now) { beat(now); };
+    RunEpisodes();
+  }
+
+  const SimCourtCounts& counts() const { return counts_; }
+
+  void OnTruth(std::uint32_t episode, double t, const physics::BallState& ball, bool in_flight,
+               const sim::RobotState& robot) override;
+
+ private:
+  void RunEpisodes();
+  void Send(const sim::RigDatagram& d);
+
+  const AceConfig* config_;
+  core::Clock* clock_;
+  std::int64_t origin_ns_;  // the process clock at simulation time 0
+  std::unique_ptr<sim::Simulator> simulator_;
+  std::unique_ptr<sim::RigMasks> rig_;
+  std::vector<std::uint16_t> ports_;
+  int socket_ = -1;
+  const std::atomic<bool>* stop_ = nullptr;
+  std::function<void(std::int64_t)> beat_;
+  std::vector<sim::RigDatagram> rendered_;
+  std::vector<sim::RigDatagram> pending_;  // by arrival
+  SimCourtCounts counts_;
+};
+
+}  // namespace ace::app
