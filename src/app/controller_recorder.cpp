@@ -12,8 +12,11 @@ ControllerRecorder::ControllerRecorder(const std::filesystem::path& path,
                                        const io::McapWriterOptions& options,
                                        const std::string& resolved_yaml,
                                        const std::vector<std::string>& bus_names,
-                                       const std::vector<std::string>& gcs_units)
-    : writer_(path, options), bus_names_(bus_names), perception_(writer_), gcs_units_(gcs_units) {
+                                       const std::vector<std::string>& gcs_units, bool wall_timing)
+    : writer_(path, options),
+      bus_names_(bus_names),
+      perception_(writer_, wall_timing),
+      gcs_units_(gcs_units) {
   robot_channel_ = AddTypedChannel(writer_, "ace::msgs::RobotState", kRobotStateTopic);
   diagnostics_channel_ =
       AddTypedChannel(writer_, "ace::msgs::CanDiagnostics", kCanDiagnosticsTopic);
@@ -64,6 +67,15 @@ void ControllerRecorder::Record(const ReceivedDatagram& datagram) {
   }
   writer_.Write(channel->second, LogTime(datagram.arrival_ns), LogTime(exposure),
                 std::as_bytes(std::span(datagram.bytes.data(), datagram.size)));
+  ++written_;
+}
+
+void ControllerRecorder::Record(const CourtTruth& truth) {
+  if (!truth_channel_)
+    truth_channel_ = AddTypedChannel(writer_, "ace::msgs::TruthBall", kTruthBallTopic);
+  msgs::EncodeCdr(ToTruthBallMessage(truth.stamp_ns, truth.episode, truth.in_flight, truth.ball),
+                  buffer_);
+  writer_.Write(*truth_channel_, LogTime(truth.stamp_ns), LogTime(truth.stamp_ns), buffer_);
   ++written_;
 }
 

@@ -44,7 +44,8 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
   std::unique_ptr<ControllerRecorder> recorder;
   if (record) {
     recorder = std::make_unique<ControllerRecorder>(*record, config.log, config.resolved_yaml,
-                                                    cycle.bus_names(), gcs_units);
+                                                    cycle.bus_names(), gcs_units,
+                                                    /*wall_timing=*/false);
   }
   cycle.EnableRecording(recorder != nullptr);
 

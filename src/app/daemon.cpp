@@ -27,7 +27,8 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       supervisor_(Ns(config.daemon.stale_after)),
       perception_samples_(config.daemon.recorder_queue),
       datagram_samples_(config.daemon.recorder_queue),
-      gcs_samples_(config.daemon.recorder_queue) {
+      gcs_samples_(config.daemon.recorder_queue),
+      court_truth_(config.daemon.recorder_queue) {
   std::vector<std::string> gcs_units;
   if (!config_.daemon.gcs_ports.empty()) {
     gcs_ = std::make_unique<GcsStage>(config_);
@@ -39,7 +40,8 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
   }
   if (options_.record) {
     recorder_ = std::make_unique<ControllerRecorder>(
-        *options_.record, config_.log, config_.resolved_yaml, cycle_->bus_names(), gcs_units);
+        *options_.record, config_.log, config_.resolved_yaml, cycle_->bus_names(), gcs_units,
+        /*wall_timing=*/true);
   }
   if (config_.daemon.telemetry) {
     telemetry_ = std::make_unique<ControllerTelemetry>(config_.daemon.telemetry_domain, *cycle_,
@@ -80,6 +82,11 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
     if (telemetry_) telemetry_->SetBallSource(&latest_ball_);
     if (config_.daemon.court)
       court_ = std::make_unique<SimCourt>(config_, receiver_->ports(), clock);
+    if (court_ && recorder_) {
+      court_->SetTruthSink([this](const CourtTruth& t) {
+        if (!court_truth_.TryPush(t)) perception_dropped_.fetch_add(1, std::memory_order_relaxed);
+      });
+    }
   }
   cycle_->EnableRecording(recorder_ != nullptr);
   can_heartbeat_ = &supervisor_.Register("can");
@@ -274,10 +281,12 @@ void Daemon::RecorderThread() {
     // perception's last frames come after the CAN thread's end).
     const bool last = can_done_.load(std::memory_order_acquire) &&
                       (!perception_ || perception_done_.load(std::memory_order_acquire)) &&
-                      (!gcs_ || gcs_done_.load(std::memory_order_acquire));
+                      (!gcs_ || gcs_done_.load(std::memory_order_acquire)) &&
+                      (!court_ || court_done_.load(std::memory_order_acquire));
     PerceptionOutput o;
     GcsCommandSample g;
     static thread_local ReceivedDatagram datagram;  // 1.5 kB: not on the stack
+    CourtTruth truth;
     if (!failed) {
       try {
         recorder_->Drain(*cycle_);
@@ -287,6 +296,8 @@ void Daemon::RecorderThread() {
           recorder_->Record(o);
         while (gcs_samples_.TryPop(g))
           recorder_->Record(g);
+        while (court_truth_.TryPop(truth))
+          recorder_->Record(truth);
       } catch (const std::exception& e) {
         // A full disk must not take the robot down with it: say so once, then keep the queues
         // drained (the threads count what they refuse) and go on without a log.
@@ -301,6 +312,8 @@ void Daemon::RecorderThread() {
       while (perception_samples_.TryPop(o)) {
       }
       while (gcs_samples_.TryPop(g)) {
+      }
+      while (court_truth_.TryPop(truth)) {
       }
     }
     if (last) break;

@@ -30,9 +30,7 @@ PerceptionReplayReport ReplayPerception(const std::filesystem::path& in,
   io::McapWriter writer(out, config.log);
   const std::uint16_t truth_channel =
       AddTypedChannel(writer, "ace::msgs::TruthBall", kTruthBallTopic);
-  PerceptionChannels perception(writer);
-  const std::uint16_t timing_channel =
-      AddTypedChannel(writer, "ace::msgs::FrameTiming", kPerceptionTimingTopic);
+  PerceptionChannels perception(writer, /*wall_timing=*/true);
   writer.AddMetadata(kConfigMetadataName, {{"yaml", config.resolved_yaml}});
 
   const PerceptionInputs inputs = ReadPerceptionInputs(in, dropped, [&](const io::McapMessage& m) {
@@ -45,16 +43,7 @@ PerceptionReplayReport ReplayPerception(const std::filesystem::path& in,
   report.dropped_datagrams = inputs.dropped_datagrams;
   report.spin_measurements = inputs.spin_measurements;
 
-  std::vector<std::byte> buffer;
-  PerceptionStage stage(config, [&](const PerceptionOutput& o) {
-    perception.Write(o);
-    msgs::FrameTiming timing;
-    timing.stamp_ns(o.exposure_ns);
-    timing.trigger_index(o.trigger_index);
-    timing.processing_ns(o.processing_ns);
-    msgs::EncodeCdr(timing, buffer);
-    writer.Write(timing_channel, LogTime(o.now_ns), LogTime(o.exposure_ns), buffer);
-  });
+  PerceptionStage stage(config, [&](const PerceptionOutput& o) { perception.Write(o); });
   for (const PerceptionInput& input : inputs.inputs) {
     const auto now = static_cast<std::int64_t>(input.log_time);
     if (input.kind == PerceptionInput::Kind::kSpin) {

@@ -1,5 +1,7 @@
 #include "ace/app/perception_stage.hpp"
 
+#include <FrameTiming.h>
+
 #include <SpinMeasurement.h>
 
 #include <algorithm>
@@ -113,10 +115,13 @@ msgs::TrackedBall ToTrackedBallMessage(const PerceptionOutput& o) {
   return m;
 }
 
-PerceptionChannels::PerceptionChannels(io::McapWriter& writer)
+PerceptionChannels::PerceptionChannels(io::McapWriter& writer, bool wall_timing)
     : writer_(&writer),
       point_(AddTypedChannel(writer, "ace::msgs::TriangulatedBall", kPerceptionPointTopic)),
-      state_(AddTypedChannel(writer, "ace::msgs::TrackedBall", kPerceptionStateTopic)) {}
+      state_(AddTypedChannel(writer, "ace::msgs::TrackedBall", kPerceptionStateTopic)) {
+  if (wall_timing)
+    timing_ = AddTypedChannel(writer, "ace::msgs::FrameTiming", kPerceptionTimingTopic);
+}
 
 std::size_t PerceptionChannels::Write(const PerceptionOutput& o) {
   const std::uint64_t log_time = LogTime(o.now_ns);
@@ -130,6 +135,15 @@ std::size_t PerceptionChannels::Write(const PerceptionOutput& o) {
   if (o.tracking) {
     msgs::EncodeCdr(ToTrackedBallMessage(o), buffer_);
     writer_->Write(state_, log_time, publish_time, buffer_);
+    ++n;
+  }
+  if (timing_) {
+    msgs::FrameTiming timing;
+    timing.stamp_ns(o.exposure_ns);
+    timing.trigger_index(o.trigger_index);
+    timing.processing_ns(o.processing_ns);
+    msgs::EncodeCdr(timing, buffer_);
+    writer_->Write(*timing_, log_time, publish_time, buffer_);
     ++n;
   }
   return n;

@@ -53,12 +53,13 @@ void SimCourt::RunEpisodes() {
   }
 }
 
-void SimCourt::OnTruth(std::uint32_t /*episode*/, double t, const physics::BallState& ball,
-                       bool /*in_flight*/, const sim::RobotState& robot) {
+void SimCourt::OnTruth(std::uint32_t episode, double t, const physics::BallState& ball,
+                       bool in_flight, const sim::RobotState& robot) {
   if (stop_->load(std::memory_order_acquire)) return;
   const std::int64_t step_ns = origin_ns_ + std::llround(t * 1e9);
   clock_->SleepUntil(step_ns);
   beat_(clock_->NowNs());
+  if (truth_sink_) truth_sink_({step_ns, episode, in_flight, ball});
   rendered_.clear();
   if (rig_->Render(t, ball, robot, rendered_)) {
     for (sim::RigDatagram& d : rendered_)

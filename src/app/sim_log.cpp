@@ -123,6 +123,18 @@ SimLogWriter::SimLogWriter(const std::filesystem::path& path, const io::McapWrit
   writer_.AddMetadata(kConfigMetadataName, {{"yaml", std::string(config_yaml)}});
 }
 
+msgs::TruthBall ToTruthBallMessage(std::int64_t stamp_ns, std::uint32_t episode, bool in_flight,
+                                   const physics::BallState& ball) {
+  msgs::TruthBall b;
+  b.stamp_ns(stamp_ns);
+  b.episode(episode);
+  b.in_flight(in_flight);
+  b.p(ToArray(ball.p));
+  b.v(ToArray(ball.v));
+  b.w(ToArray(ball.w));
+  return b;
+}
+
 void SimLogWriter::OnEpisodeStart(std::uint32_t episode, double t,
                                   const sim::InitialState& initial) {
   msgs::TruthEvent msg;
@@ -146,14 +158,7 @@ void SimLogWriter::OnTruth(std::uint32_t episode, double t, const physics::BallS
                            bool in_flight, const sim::RobotState& robot) {
   const std::int64_t stamp = ToNanoseconds(t);
   FlushMasks(LogTime(stamp));  // (so that the log stays in log-time order)
-  msgs::TruthBall b;
-  b.stamp_ns(stamp);
-  b.episode(episode);
-  b.in_flight(in_flight);
-  b.p(ToArray(ball.p));
-  b.v(ToArray(ball.v));
-  b.w(ToArray(ball.w));
-  msgs::EncodeCdr(b, buffer_);
+  msgs::EncodeCdr(ToTruthBallMessage(stamp, episode, in_flight, ball), buffer_);
   writer_.Write(ball_channel_, LogTime(stamp), LogTime(stamp), buffer_);
 
   msgs::TruthRobot r;

@@ -595,7 +595,8 @@ TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
 // into the perception thread. Every datagram sent is received; the triangulated points are those
 // the offline replay of `ace-tool sim run` of the same seed gives, trigger by trigger (the same
 // shots and masks, stamped on the process clock; the frame deadline is long, so that a loaded
-// machine's late datagram does not leave a camera out); and the gcs thread follows the ball.
+// machine's late datagram does not leave a camera out); the court's truth in the log scores the
+// live perception; and the gcs thread follows the ball.
 TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
   std::string data;
   std::vector<std::string> args;
@@ -681,7 +682,13 @@ TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
       ASSERT_NEAR(p[i], e->second[i], 1e-9) << "trigger " << trigger;
   }
   EXPECT_GT(compared, 10u);
+  // The court's truth is in the log too: the live perception measured against it.
+  const ToolResult eval = RunTool("eval perception " + recorded.string());
+  ASSERT_EQ(eval.status, 0) << eval.err;
+  const nlohmann::json e = nlohmann::json::parse(eval.out);
+  EXPECT_LT(e["point_error_mm"]["rms"].get<double>(), 2.0) << eval.out;
   if (!kRealTime) return;
+  EXPECT_GT(e["detection_rate"].get<double>(), 0.99) << eval.out;
   EXPECT_EQ(compared, expected.size());
   // The units follow the ball for most of its flight (the rest: home between shots).
   EXPECT_GT(tracking, commands / 3) << tracking << " of " << commands;

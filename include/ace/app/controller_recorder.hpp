@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,6 +16,7 @@
 #include "ace/app/can_cycle.hpp"
 #include "ace/app/gcs_stage.hpp"
 #include "ace/app/perception_stage.hpp"
+#include "ace/app/sim_court.hpp"
 #include "ace/io/mcap_writer.hpp"
 
 namespace ace::app {
@@ -26,10 +28,11 @@ class ControllerRecorder {
  public:
   // Opens the log and records the resolved configuration as metadata. Throws
   // std::runtime_error naming the path. `gcs_units`: the names of the units whose commands are
-  // recorded (none without a gcs stage).
+  // recorded (none without a gcs stage). `wall_timing`: /perception/timing too (the daemon;
+  // replay mode leaves out what it cannot reproduce).
   ControllerRecorder(const std::filesystem::path& path, const io::McapWriterOptions& options,
                      const std::string& resolved_yaml, const std::vector<std::string>& bus_names,
-                     const std::vector<std::string>& gcs_units = {});
+                     const std::vector<std::string>& gcs_units, bool wall_timing);
 
   // Writes everything the queues hold now; returns the messages written.
   std::size_t Drain(CanCycle& cycle);
@@ -40,6 +43,8 @@ class ControllerRecorder {
   // short for one, or beyond the first kMaxCameraTopics ids), logged at its arrival, published
   // at its exposure time: the input of a replay.
   void Record(const ReceivedDatagram& datagram);
+  // /truth/ball (sim mode's court), logged at its time.
+  void Record(const CourtTruth& truth);
   // /gcs/<k>/state, logged at the command's time.
   void Record(const GcsCommandSample& sample);
   void Close() { writer_.Close(); }
@@ -53,6 +58,7 @@ class ControllerRecorder {
   PerceptionChannels perception_;
   static constexpr std::size_t kMaxCameraTopics = 64;
   std::map<int, std::uint16_t> camera_channels_;  // by id; -1: other
+  std::optional<std::uint16_t> truth_channel_;    // once the court's first truth comes
   std::vector<std::string> gcs_units_;
   std::vector<std::uint16_t> gcs_channels_;
   std::vector<std::byte> buffer_;

@@ -119,6 +119,7 @@ class Daemon {
   std::vector<std::unique_ptr<spin::GcsCommandSender>> gcs_senders_;  // one per unit
   core::Mailbox<perception::TrackSnapshot> gcs_track_;                // perception -> gcs
   core::SpscQueue<GcsCommandSample> gcs_samples_;                     // to the recorder
+  core::SpscQueue<CourtTruth> court_truth_;                           // to the recorder
   std::atomic<std::uint64_t> gcs_dropped_{0};
   std::uint64_t gcs_tracking_ = 0;  // the gcs thread's
   std::atomic<bool> stop_requested_{false};

@@ -18,8 +18,6 @@
 
 namespace ace::app {
 
-inline constexpr std::string_view kPerceptionTimingTopic = "/perception/timing";
-
 struct PerceptionReplayReport {
   std::uint64_t datagrams = 0;          // replayed
   std::uint64_t dropped_datagrams = 0;  // of the cameras left out

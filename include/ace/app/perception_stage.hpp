@@ -33,6 +33,9 @@ namespace ace::app {
 
 inline constexpr std::string_view kPerceptionPointTopic = "/perception/ball_3d";
 inline constexpr std::string_view kPerceptionStateTopic = "/perception/ball_state";
+// The pipeline's wall time per frame: what a replay does not reproduce, so replay mode leaves it
+// out.
+inline constexpr std::string_view kPerceptionTimingTopic = "/perception/timing";
 
 // One recorded perception input.
 struct PerceptionInput {
@@ -84,18 +87,19 @@ struct PerceptionOutput {
 msgs::TriangulatedBall ToTriangulatedBallMessage(const PerceptionOutput& output);
 msgs::TrackedBall ToTrackedBallMessage(const PerceptionOutput& output);
 
-// Those two channels of an MCAP log.
+// Those two channels of an MCAP log, and with `wall_timing` /perception/timing.
 class PerceptionChannels {
  public:
-  explicit PerceptionChannels(io::McapWriter& writer);
-  // Writes the frame's point and state (what it has of them), logged at the time the frame was
-  // finished, published at its exposure. Returns the messages written.
+  PerceptionChannels(io::McapWriter& writer, bool wall_timing);
+  // Writes the frame's point and state (what it has of them) and its timing, logged at the time
+  // the frame was finished, published at its exposure. Returns the messages written.
   std::size_t Write(const PerceptionOutput& output);
 
  private:
   io::McapWriter* writer_;
   std::uint16_t point_ = 0;
   std::uint16_t state_ = 0;
+  std::optional<std::uint16_t> timing_;
   std::vector<std::byte> buffer_;
 };
 

@@ -21,6 +21,14 @@
 
 namespace ace::app {
 
+// The true ball at one simulation step, on the process clock (to the recorder: /truth/ball).
+struct CourtTruth {
+  std::int64_t stamp_ns = 0;
+  std::uint32_t episode = 0;
+  bool in_flight = false;
+  physics::BallState ball;
+};
+
 struct SimCourtCounts {
   std::uint64_t episodes = 0;
   std::uint64_t datagrams = 0;    // sent
@@ -45,6 +53,9 @@ class SimCourt : public sim::EpisodeObserver {
     RunEpisodes();
   }
 
+  // Called with the truth at every paced step (before Run).
+  void SetTruthSink(std::function<void(const CourtTruth&)> sink) { truth_sink_ = std::move(sink); }
+
   const SimCourtCounts& counts() const { return counts_; }
 
   void OnTruth(std::uint32_t episode, double t, const physics::BallState& ball, bool in_flight,
@@ -63,6 +74,7 @@ class SimCourt : public sim::EpisodeObserver {
   int socket_ = -1;
   const std::atomic<bool>* stop_ = nullptr;
   std::function<void(std::int64_t)> beat_;
+  std::function<void(const CourtTruth&)> truth_sink_;
   std::vector<sim::RigDatagram> rendered_;
   std::vector<sim::RigDatagram> pending_;  // by arrival
   SimCourtCounts counts_;

@@ -5,6 +5,8 @@
 // fields are listed in docs/logs.md.
 #pragma once
 
+#include <TruthBall.h>
+
 #include <cstdint>
 #include <deque>
 #include <filesystem>
@@ -40,6 +42,10 @@ std::string GcsStateTopic(std::size_t unit);
 
 // Records everything the simulator reports. Truth and events are logged at their time, the
 // measurements at their arrival time (publish time: capture time).
+// `/truth/ball`'s message: the true ball at `stamp_ns`.
+msgs::TruthBall ToTruthBallMessage(std::int64_t stamp_ns, std::uint32_t episode, bool in_flight,
+                                   const physics::BallState& ball);
+
 class SimLogWriter : public sim::EpisodeObserver {
  public:
   // Creates the file (throws naming it) and records `config_yaml` as metadata.
