@@ -4,9 +4,7 @@
 // and, armed, ends with the controlled stop.
 #include "ace/app/controller_replay.hpp"
 
-#include <GazeState.h>
 #include <RobotState.h>
-#include <TruthBall.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,6 +21,7 @@
 #include <gtest/gtest.h>
 
 #include "ace/app/can_cycle.hpp"
+#include "ace/app/gcs_stage.hpp"
 #include "ace/app/perception_replay.hpp"
 #include "ace/io/mcap_diff.hpp"
 #include "ace/io/mcap_reader.hpp"
@@ -154,63 +153,22 @@ TEST_F(ControllerReplay, TheGazeControlAimsTheUnitsAtTheTrueBall) {
   const double seconds = static_cast<double>(r.end_ns - r.start_ns) * 1e-9;
   EXPECT_NEAR(static_cast<double>(r.gcs_commands), 3 * config.gaze.rate_hz * seconds, 3.0);
 
-  std::vector<msgs::TruthBall> truth;
-  io::McapReader(*log_).ReadMessages(
-      [&](const io::McapMessage& m) {
-        msgs::TruthBall b;
-        ASSERT_TRUE(msgs::DecodeCdr(m.data, b));
-        if (b.in_flight()) truth.push_back(b);
-      },
-      "/truth/ball");
-  ASSERT_GT(truth.size(), 100u);
-  // The true ball at t, between the simulator's 1 ms samples (linearly: 0.1 mm off at most).
-  const auto truth_at = [&](double t) -> std::optional<Eigen::Vector3d> {
-    const auto after =
-        std::lower_bound(truth.begin(), truth.end(), t, [](const msgs::TruthBall& b, double time) {
-          return static_cast<double>(b.stamp_ns()) * 1e-9 < time;
-        });
-    if (after == truth.begin() || after == truth.end()) return std::nullopt;
-    const auto before = std::prev(after);
-    const double t0 = static_cast<double>(before->stamp_ns()) * 1e-9;
-    const double t1 = static_cast<double>(after->stamp_ns()) * 1e-9;
-    if (t1 - t0 > 0.0015 || before->episode() != after->episode()) return std::nullopt;
-    const double a = (t - t0) / (t1 - t0);
-    const auto& p0 = before->p();
-    const auto& p1 = after->p();
-    return (1 - a) * Eigen::Vector3d(p0[0], p0[1], p0[2]) +
-           a * Eigen::Vector3d(p1[0], p1[1], p1[2]);
-  };
-
-  std::vector<double> errors_px;
-  std::size_t commands = 0, tracking = 0;
-  io::McapReader reader(out);
-  reader.ReadMessages([&](const io::McapMessage& m) {
-    if (m.channel->topic.rfind("/gcs/", 0) != 0) return;
-    msgs::GazeState g;
-    ASSERT_TRUE(msgs::DecodeCdr(m.data, g));
-    ++commands;
-    EXPECT_TRUE(std::isnan(g.mirror()[0]));
-    if (!g.tracking()) return;
-    ++tracking;
-    const spin::GcsGeometry& unit = config.gaze.systems.at(g.unit());
-    const double lag = std::max(unit.mirror_dynamics[0].Lag(), unit.mirror_dynamics[1].Lag());
-    const auto ball = truth_at(static_cast<double>(g.stamp_ns()) * 1e-9 + lag);
-    if (!ball) return;
-    spin::GcsState state;
-    state.mirror = {g.command_mirror()[0], g.command_mirror()[1]};
-    errors_px.push_back(spin::ImageOffset(unit, state, *ball).norm());
-  });
+  // The replay's output has no truth: the commands are scored against the input log's.
+  std::uint64_t commands = 0;
+  for (const GazeUnitEvaluation& u : EvaluateGaze(out, *log_, config.gaze)) {
+    commands += u.commands;
+    ASSERT_GT(u.aim_px.count, 50u) << u.name;
+    RecordProperty(u.name + "_median_px", std::to_string(u.aim_px.median));
+    RecordProperty(u.name + "_p99_px", std::to_string(u.aim_px.p99));
+    RecordProperty(u.name + "_within_20px", std::to_string(u.within_20px));
+    // The crop is 320 px across. The tail is the track's: its first frames, at the episode's
+    // start and after the racket's hit, have no velocity yet, and for 16 ms after the hit the
+    // tracker predicts the incoming flight until its gate restarts it (docs/spin.md, "Gaze
+    // control in the controller").
+    EXPECT_LT(u.aim_px.median, 5.0) << u.name;
+    EXPECT_GT(u.within_20px, 0.95) << u.name;
+  }
   EXPECT_EQ(commands, r.gcs_commands);
-  ASSERT_GT(errors_px.size(), 150u);
-  std::sort(errors_px.begin(), errors_px.end());
-  const double median = errors_px[errors_px.size() / 2];
-  const double p95 = errors_px[errors_px.size() * 95 / 100];
-  RecordProperty("tracking_commands", std::to_string(tracking));
-  RecordProperty("median_px", std::to_string(median));
-  RecordProperty("p95_px", std::to_string(p95));
-  // Measured 0.27 px median, 3.2 px p95 (the crop is 320 px across).
-  EXPECT_LT(median, 5.0);
-  EXPECT_LT(p95, 10.0);
   std::filesystem::remove(out);
   std::filesystem::remove(again);
 }

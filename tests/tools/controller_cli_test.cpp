@@ -692,6 +692,15 @@ TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
   EXPECT_EQ(compared, expected.size());
   // The units follow the ball for most of its flight (the rest: home between shots).
   EXPECT_GT(tracking, commands / 3) << tracking << " of " << commands;
+  // And aim at it: the court's truth through each unit's commanded mirrors (96 to 98 % within
+  // 20 px over 5 s here; the rest is the tracks' first frames).
+  const ToolResult gaze = RunTool(data + "eval gaze " + recorded.string());
+  ASSERT_EQ(gaze.status, 0) << gaze.err;
+  for (const auto& u : nlohmann::json::parse(gaze.out)["units"]) {
+    EXPECT_GT(u["aim_error_px"]["count"].get<int>(), 100) << gaze.out;
+    EXPECT_LT(u["aim_error_px"]["median"].get<double>(), 5.0) << gaze.out;
+    EXPECT_GT(u["within_20px"].get<double>(), 0.9) << gaze.out;
+  }
 }
 
 TEST(ControllerCli, ConfigurationErrorsExitWithTwoAndNameTheKey) {

@@ -228,6 +228,14 @@ int main(int argc, char** argv) {
                    "estimates of a slower true spin are left out of the errors [rps]")
       ->capture_default_str();
 
+  CLI::App* eval_gaze = eval->add_subcommand(
+      "gaze", "the gaze commands' aim at the true ball (ace-controller's or replay mode's log)");
+  eval_gaze->add_option("file", eval_file, "MCAP log with /gcs/<k>/state (and /truth/ball)")
+      ->required();
+  std::string eval_truth;
+  eval_gaze->add_option("--truth", eval_truth,
+                        "the log with /truth/ball, if not the file (replay mode's input log)");
+
   CLI::App* calib = cli.add_subcommand("calib", "camera rig calibration");
   calib->require_subcommand(1);
   CLI::App* place = calib->add_subcommand(
@@ -280,6 +288,9 @@ int main(int argc, char** argv) {
                                        {replay_drop.begin(), replay_drop.end()}, std::cout);
     if (*replay_spin) return tool::RunReplaySpin(resolved, replay_in, replay_out, std::cout);
     if (*eval_spin) return tool::RunEvalSpin(eval_file, eval_min_spin, std::cout);
+    if (*eval_gaze)
+      return tool::RunEvalGaze(resolved, eval_file, eval_truth.empty() ? eval_file : eval_truth,
+                               std::cout);
     if (*replay_diff)
       return tool::RunReplayDiff(diff_a, diff_b, {diff_ignore.begin(), diff_ignore.end()},
                                  std::cout);

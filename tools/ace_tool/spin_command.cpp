@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "ace/app/gcs_stage.hpp"
 #include "ace/app/spin_replay.hpp"
 #include "perception_command.hpp"
 
@@ -81,6 +82,24 @@ int RunEvalSpin(const std::filesystem::path& replayed, double min_spin_rps, std:
   for (const app::SpinErrors& v : e.views)
     estimates += v.estimates;
   return estimates > 0 ? 0 : 1;
+}
+
+int RunEvalGaze(const app::AceConfig& config, const std::filesystem::path& log,
+                const std::filesystem::path& truth, std::ostream& out) {
+  const std::vector<app::GazeUnitEvaluation> units = app::EvaluateGaze(log, truth, config.gaze);
+  nlohmann::json j = {{"file", log.string()}, {"units", nlohmann::json::array()}};
+  std::uint64_t scored = 0;
+  for (const app::GazeUnitEvaluation& u : units) {
+    j["units"].push_back({{"name", u.name},
+                          {"commands", u.commands},
+                          {"tracking", u.tracking},
+                          {"out_of_limits", u.out_of_limits},
+                          {"aim_error_px", SummaryJson(u.aim_px, 1.0)},
+                          {"within_20px", u.within_20px}});
+    scored += u.aim_px.count;
+  }
+  out << j.dump() << '\n';
+  return scored > 0 ? 0 : 1;
 }
 
 }  // namespace ace::tool

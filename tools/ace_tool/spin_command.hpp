@@ -1,6 +1,6 @@
 // `ace-tool replay spin --log IN.mcap --out OUT.mcap` and `ace-tool eval spin OUT.mcap`: spin
 // estimation on recorded GCS events, and its errors against the simulator's truth
-// (app/spin_replay.hpp).
+// (app/spin_replay.hpp); `ace-tool eval gaze LOG`: the gaze commands' aim (app/gcs_stage.hpp).
 #pragma once
 
 #include <filesystem>
@@ -20,5 +20,13 @@ int RunReplaySpin(const app::AceConfig& config, const std::filesystem::path& in,
 // status; the latency from a window's end to its estimate and the processing time [ms]; each
 // unit's tracking error [px] and the fraction within 20 px. Exit status 1 without an estimate.
 int RunEvalSpin(const std::filesystem::path& replayed, double min_spin_rps, std::ostream& out);
+
+// `ace-tool eval gaze LOG [--truth IN]` (app::EvaluateGaze, the units of config.gaze; the truth
+// from IN, by default LOG itself): per unit, its commands,
+// those following a track, the true ball's distance from the crop centre through the commanded
+// mirrors one lag later [px] and the fraction within 20 px. Exit status 1 without a tracking
+// command scored.
+int RunEvalGaze(const app::AceConfig& config, const std::filesystem::path& log,
+                const std::filesystem::path& truth, std::ostream& out);
 
 }  // namespace ace::tool

@@ -9,11 +9,13 @@
 #include <GazeState.h>
 
 #include <cstdint>
+#include <filesystem>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "ace/app/config.hpp"
+#include "ace/app/perception_replay.hpp"
 #include "ace/perception/ball_tracker.hpp"
 #include "ace/spin/gaze.hpp"
 
@@ -50,5 +52,25 @@ class GcsStage {
   std::vector<GcsCommandSample> commands_;
   std::int64_t period_ns_;
 };
+
+// How well a log's gaze commands aimed (`ace-tool eval gaze`): for each unit's commands that
+// follow a track within the mirrors' range, the true ball (/truth/ball, between its 1 ms samples)
+// one mirror lag after the command, seen through the commanded mirrors, and its distance from the
+// crop centre. That is the controller's own share of the tracking error (its prediction), without
+// the actuators' dynamics, which only the simulator's units (`sim run --render events`) add.
+struct GazeUnitEvaluation {
+  std::string name;
+  std::uint64_t commands = 0;
+  std::uint64_t tracking = 0;       // of them, following a track
+  std::uint64_t out_of_limits = 0;  // of those, with a mirror at its limit (not scored)
+  ErrorSummary aim_px;              // of the others with truth around them
+  double within_20px = 0.0;         // fraction of aim_px's (NaN: none)
+};
+// The commands from `log`, the truth from `truth` (the same file for the daemon's sim-mode log;
+// the input log for replay mode's output, which has none). Throws std::runtime_error for a file
+// without /gcs/<k>/state or /truth/ball.
+std::vector<GazeUnitEvaluation> EvaluateGaze(const std::filesystem::path& log,
+                                             const std::filesystem::path& truth,
+                                             const spin::GazeConfig& gaze);
 
 }  // namespace ace::app
