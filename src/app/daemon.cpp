@@ -128,50 +128,23 @@ std::vector<std::string> Daemon::Start() {
     threads_set_up_.fetch_add(1, std::memory_order_acq_rel);
   };
   const DaemonConfig& d = config_.daemon;
-  int expected = 2;
-  threads_.emplace_back([this, set_up, &d] {
-    set_up("can", d.can_thread, kCanStackPrefault);
-    CanThread();
-  });
-  threads_.emplace_back([this, set_up, &d] {
-    set_up("supervisor", d.supervisor_thread, 0);
-    SupervisorThread();
-  });
-  if (recorder_) {
+  int expected = 0;
+  // One thread per job: set up (name, priority, CPUs, stack), then its loop.
+  const auto spawn = [&](const char* name, const ThreadConfig& t, std::size_t prefault,
+                         void (Daemon::*loop)()) {
     ++expected;
-    threads_.emplace_back([this, set_up, &d] {
-      set_up("recorder", d.recorder_thread, 0);
-      RecorderThread();
+    threads_.emplace_back([this, set_up, name, &t, prefault, loop] {
+      set_up(name, t, prefault);
+      (this->*loop)();
     });
-  }
-  if (telemetry_) {
-    ++expected;
-    threads_.emplace_back([this, set_up, &d] {
-      set_up("telemetry", d.telemetry_thread, 0);
-      TelemetryThread();
-    });
-  }
-  if (perception_) {
-    ++expected;
-    threads_.emplace_back([this, set_up, &d] {
-      set_up("perception", d.perception_thread, 0);
-      PerceptionThread();
-    });
-  }
-  if (court_) {
-    ++expected;
-    threads_.emplace_back([this, set_up, &d] {
-      set_up("court", d.court_thread, 0);
-      CourtThread();
-    });
-  }
-  if (gcs_) {
-    ++expected;
-    threads_.emplace_back([this, set_up, &d] {
-      set_up("gcs", d.gcs_thread, 0);
-      GcsThread();
-    });
-  }
+  };
+  spawn("can", d.can_thread, kCanStackPrefault, &Daemon::CanThread);
+  spawn("supervisor", d.supervisor_thread, 0, &Daemon::SupervisorThread);
+  if (recorder_) spawn("recorder", d.recorder_thread, 0, &Daemon::RecorderThread);
+  if (telemetry_) spawn("telemetry", d.telemetry_thread, 0, &Daemon::TelemetryThread);
+  if (perception_) spawn("perception", d.perception_thread, 0, &Daemon::PerceptionThread);
+  if (court_) spawn("court", d.court_thread, 0, &Daemon::CourtThread);
+  if (gcs_) spawn("gcs", d.gcs_thread, 0, &Daemon::GcsThread);
   while (threads_set_up_.load(std::memory_order_acquire) < expected)
     std::this_thread::yield();
   const std::lock_guard<std::mutex> lock(warnings_mutex);

@@ -47,6 +47,34 @@ namespace {
 // real time: there the tests through them check what does not depend on keeping up.
 constexpr bool kRealTime = kSweepDivisor == 1;
 
+// The source tree's data files as --set options: for a shell line, and as argv words.
+struct DataOptions {
+  std::string text;
+  std::vector<std::string> args;
+};
+DataOptions SourceTreeOptions() {
+  DataOptions o;
+  for (const std::string& assignment : SourceTreeDataPaths()) {
+    o.text += "--set " + assignment + " ";
+    o.args.insert(o.args.end(), {"--set", assignment});
+  }
+  return o;
+}
+
+// Three GCS units' receivers on loopback, on free ports; `ports` as daemon.gcs.ports takes them.
+struct GcsUnits {
+  std::vector<std::unique_ptr<spin::GcsCommandReceiver>> receivers;
+  std::string ports;
+};
+GcsUnits OpenGcsUnits() {
+  GcsUnits u;
+  for (std::uint8_t k = 0; k < 3; ++k) {
+    u.receivers.push_back(std::make_unique<spin::GcsCommandReceiver>("127.0.0.1", 0, k));
+    u.ports += (k == 0 ? "" : ",") + std::to_string(u.receivers.back()->port());
+  }
+  return u;
+}
+
 const std::string kController = std::string(ACE_BINARY_DIR) + "/bin/ace-controller";
 
 // The robot states a log holds, in order.
@@ -308,12 +336,9 @@ TEST(ControllerCli, ReplaysALogTheSameEveryTimeAndTheDiffSaysWhereNot) {
 // replay of the whole log gives; the tracked ball goes out on DDS as they come; and the
 // recorded log replays to the same points and states.
 TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
-  std::vector<std::string> data_args;
-  std::string data;
-  for (const std::string& assignment : SourceTreeDataPaths()) {
-    data_args.insert(data_args.end(), {"--set", assignment});
-    data += "--set " + assignment + " ";
-  }
+  const DataOptions options = SourceTreeOptions();
+  const std::string& data = options.text;
+  const std::vector<std::string>& data_args = options.args;
   const auto log = TestDir() / "udp_in.mcap";
   const auto offline = TestDir() / "udp_offline.mcap";
   const auto recorded = TestDir() / "udp_recorded.mcap";
@@ -437,12 +462,9 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
 // commands at gcs.rate_hz in sequence, none damaged or lost; without a track they look at the
 // home point; every command sent is in the log as /gcs/<k>/state.
 TEST(ControllerCli, TheGcsThreadSendsEveryUnitItsCommandsAndRecordsThem) {
-  std::vector<std::unique_ptr<spin::GcsCommandReceiver>> units;
-  std::string ports;
-  for (std::uint8_t k = 0; k < 3; ++k) {
-    units.push_back(std::make_unique<spin::GcsCommandReceiver>("127.0.0.1", 0, k));
-    ports += (k == 0 ? "" : ",") + std::to_string(units.back()->port());
-  }
+  GcsUnits gcs = OpenGcsUnits();
+  std::vector<std::unique_ptr<spin::GcsCommandReceiver>>& units = gcs.receivers;
+  const std::string& ports = gcs.ports;
   std::atomic<bool> done{false};
   std::vector<std::uint64_t> received(3, 0), tracking(3, 0);
   // Drained as they come: a second of 500 datagrams would overflow a socket's buffer.
@@ -506,12 +528,9 @@ TEST(ControllerCli, TheGcsThreadSendsEveryUnitItsCommandsAndRecordsThem) {
 // (CLOCK_MONOTONIC, as the cameras' trigger clock will be), turn the units from the home point to
 // following the ball.
 TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
-  std::string data;
-  std::vector<std::string> args;
-  for (const std::string& assignment : SourceTreeDataPaths()) {
-    data += "--set " + assignment + " ";
-    args.insert(args.end(), {"--set", assignment});
-  }
+  const DataOptions options = SourceTreeOptions();
+  const std::string& data = options.text;
+  std::vector<std::string> args = options.args;
   const auto log = TestDir() / "gcs_masks.mcap";
   ASSERT_EQ(RunTool(data + "sim run --shots 1 --robot hold --render cameras --out " + log.string())
                 .status,
@@ -530,12 +549,9 @@ TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
   }
   ASSERT_GT(frames.size(), 80u);
 
-  std::vector<std::unique_ptr<spin::GcsCommandReceiver>> units;
-  std::string ports;
-  for (std::uint8_t k = 0; k < 3; ++k) {
-    units.push_back(std::make_unique<spin::GcsCommandReceiver>("127.0.0.1", 0, k));
-    ports += (k == 0 ? "" : ",") + std::to_string(units.back()->port());
-  }
+  GcsUnits gcs = OpenGcsUnits();
+  std::vector<std::unique_ptr<spin::GcsCommandReceiver>>& units = gcs.receivers;
+  const std::string& ports = gcs.ports;
   args.insert(args.end(),
               {"--set", "daemon.perception.ports=[0]", "--set", "daemon.gcs.ports=[" + ports + "]",
                "--set", "daemon.telemetry.enabled=false", "--duration", "60"});
@@ -598,12 +614,8 @@ TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
 // machine's late datagram does not leave a camera out); the court's truth in the log scores the
 // live perception; and the gcs thread follows the ball.
 TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
-  std::string data;
-  std::vector<std::string> args;
-  for (const std::string& assignment : SourceTreeDataPaths()) {
-    data += "--set " + assignment + " ";
-    args.insert(args.end(), {"--set", assignment});
-  }
+  const DataOptions options = SourceTreeOptions();
+  const std::string& data = options.text;
   const auto reference = TestDir() / "court_reference.mcap";
   const auto offline = TestDir() / "court_offline.mcap";
   ASSERT_EQ(
@@ -627,12 +639,9 @@ TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
   const auto expected = points_of(offline);
   ASSERT_GT(expected.size(), 80u);  // (91: the ball flies past the holding robot)
 
-  std::vector<std::unique_ptr<spin::GcsCommandReceiver>> units;
-  std::string ports;
-  for (std::uint8_t k = 0; k < 3; ++k) {
-    units.push_back(std::make_unique<spin::GcsCommandReceiver>("127.0.0.1", 0, k));
-    ports += (k == 0 ? "" : ",") + std::to_string(units.back()->port());
-  }
+  GcsUnits gcs = OpenGcsUnits();
+  std::vector<std::unique_ptr<spin::GcsCommandReceiver>>& units = gcs.receivers;
+  const std::string& ports = gcs.ports;
   std::atomic<bool> done{false};
   std::uint64_t commands = 0, tracking = 0;
   std::thread drain([&] {
