@@ -59,20 +59,20 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
 
   const std::int64_t period = std::llround(config.daemon.cycle * 1e9);
   core::PeriodicTimer timer(clock, period, report.start_ns + period);
-  std::optional<core::PeriodicTimer> gcs_timer;
-  if (gcs) gcs_timer.emplace(clock, gcs->period_ns(), report.start_ns + gcs->period_ns());
-  const auto next_gcs = [&] {
-    return gcs ? gcs_timer->NextDeadlineNs() : std::numeric_limits<std::int64_t>::max();
-  };
+  // The gaze control's deadlines, every one run and stamped with its deadline (a cycle may have
+  // slept past one: see below; the gcs thread would have run then).
+  std::int64_t gcs_deadline =
+      gcs ? report.start_ns + gcs->period_ns() : std::numeric_limits<std::int64_t>::max();
   // The CAN cycle or the gaze control, whichever is due first; at the same deadline the gaze
-  // control (which never sleeps past its deadline, where a cycle may: see below).
+  // control.
   const auto run_next = [&] {
-    if (next_gcs() <= timer.NextDeadlineNs()) {
-      gcs_timer->WaitNext();
-      for (const GcsCommandSample& c : gcs->Step(clock.NowNs())) {
+    if (gcs_deadline <= timer.NextDeadlineNs()) {
+      if (clock.NowNs() < gcs_deadline) clock.AdvanceTo(gcs_deadline);
+      for (const GcsCommandSample& c : gcs->Step(gcs_deadline)) {
         ++report.gcs_commands;
         if (recorder) recorder->Record(c);
       }
+      gcs_deadline += gcs->period_ns();
       return;
     }
     cycle.Run(timer.WaitNext());
@@ -82,7 +82,7 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
   // drives answer half a cycle after the deadline; a deadline a cycle slept past is skipped and
   // counted, as on the machine's clock).
   const auto run_until = [&](std::int64_t t) {
-    while (std::min(timer.NextDeadlineNs(), next_gcs()) <= t)
+    while (std::min(timer.NextDeadlineNs(), gcs_deadline) <= t)
       run_next();
     if (clock.NowNs() < t) clock.AdvanceTo(t);
   };

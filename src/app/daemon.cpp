@@ -26,7 +26,7 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       cycle_(std::make_unique<CanCycle>(config_, clock)),
       supervisor_(Ns(config.daemon.stale_after)),
       perception_samples_(config.daemon.recorder_queue),
-      datagram_samples_(config.daemon.recorder_queue),
+      datagram_samples_(options_.record ? config.daemon.recorder_queue : 1),  // 1.5 kB a slot
       gcs_samples_(config.daemon.recorder_queue),
       court_truth_(config.daemon.recorder_queue) {
   std::vector<std::string> gcs_units;
@@ -237,11 +237,18 @@ void Daemon::GcsThread() {
 
 void Daemon::CourtThread() {
   try {
-    court_->Run(stop_requested_, [this](std::int64_t now) { court_heartbeat_->Beat(now); });
+    // Also on the CAN thread's end: a failed start-up ends the daemon without a stop request.
+    court_->Run(
+        [this] {
+          return stop_requested_.load(std::memory_order_acquire) ||
+                 can_done_.load(std::memory_order_acquire);
+        },
+        [this](std::int64_t now) { court_heartbeat_->Beat(now); });
   } catch (const std::exception& e) {
     // The simulated court is not worth the (simulated) robot: say so, and go on without balls.
     std::fprintf(stderr, "ace-controller: sim court stopped: %s\n", e.what());
   }
+  court_heartbeat_->Retire();
   court_done_.store(true, std::memory_order_release);
 }
 
@@ -250,8 +257,8 @@ void Daemon::RecorderThread() {
   bool failed = false;
   for (;;) {
     recorder_heartbeat_->Beat(clock_->NowNs());
-    // The last drain comes once the CAN thread and the perception thread have both ended (the
-    // perception's last frames come after the CAN thread's end).
+    // The last drain comes once the CAN thread and every thread that feeds the recorder have
+    // ended (the perception's last frames come after the CAN thread's end).
     const bool last = can_done_.load(std::memory_order_acquire) &&
                       (!perception_ || perception_done_.load(std::memory_order_acquire)) &&
                       (!gcs_ || gcs_done_.load(std::memory_order_acquire)) &&

@@ -43,33 +43,54 @@ SimCourt::~SimCourt() {
   if (socket_ >= 0) ::close(socket_);
 }
 
-void SimCourt::RunEpisodes() {
+void SimCourt::Run(std::function<bool()> stop, std::function<void(std::int64_t)> beat) {
+  stop_ = std::move(stop);
+  beat_ = std::move(beat);
   const sim::InitialStateSampler sampler(config_->shots, simulator_->world().predictor());
   sim::HoldController hold(simulator_->world());
   core::Rng rng = core::Rng(config_->sim.seed).Fork(sim::kShotSamplingStream);
-  while (!stop_->load(std::memory_order_acquire)) {
+  while (!stop_()) {
     simulator_->RunEpisode(sampler.Sample(rng), hold, this);
-    ++counts_.episodes;
+    if (!stop_()) ++counts_.episodes;  // (the one run out after a stop does not count)
   }
+  pending_.clear();
+  stop_ = {};
+  beat_ = {};
 }
 
 void SimCourt::OnTruth(std::uint32_t episode, double t, const physics::BallState& ball,
                        bool in_flight, const sim::RobotState& robot) {
-  if (stop_->load(std::memory_order_acquire)) return;
+  if (!stop_ || stop_()) return;
   const std::int64_t step_ns = origin_ns_ + std::llround(t * 1e9);
-  clock_->SleepUntil(step_ns);
-  beat_(clock_->NowNs());
+  WaitUntil(step_ns);
   if (truth_sink_) truth_sink_({step_ns, episode, in_flight, ball});
   rendered_.clear();
   if (rig_->Render(t, ball, robot, rendered_)) {
     for (sim::RigDatagram& d : rendered_)
       pending_.push_back(std::move(d));
   }
-  // Every datagram due by this step, in arrival order (all of one trigger arrive together).
-  std::size_t sent = 0;
-  while (sent < pending_.size() && pending_[sent].arrival_ns <= step_ns)
-    Send(pending_[sent++]);
-  pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(sent));
+  SendDue(step_ns);
+}
+
+void SimCourt::WaitUntil(std::int64_t until_ns) {
+  constexpr std::int64_t kBeatEveryNs = 20'000'000;
+  for (;;) {
+    const std::int64_t now = clock_->NowNs();
+    beat_(now);
+    SendDue(std::min(now, until_ns));
+    if (now >= until_ns) return;
+    std::int64_t wake = std::min(until_ns, now + kBeatEveryNs);
+    // (the datagrams of an episode's last frames fall due in the pause after it)
+    if (!pending_.empty()) wake = std::min(wake, std::max(now, pending_.front().arrival_ns));
+    clock_->SleepUntil(wake);
+  }
+}
+
+void SimCourt::SendDue(std::int64_t t_ns) {
+  while (!pending_.empty() && pending_.front().arrival_ns <= t_ns) {
+    Send(pending_.front());
+    pending_.pop_front();
+  }
 }
 
 void SimCourt::Send(const sim::RigDatagram& d) {

@@ -10,6 +10,8 @@
 #include <filesystem>
 #include <string>
 
+#include <limits>
+
 #include <gtest/gtest.h>
 
 namespace ace::app {
@@ -26,6 +28,10 @@ TEST(Supervisor, AThreadIsStaleWhenItsHeartbeatIsOldOrItNeverBeat) {
   can.Beat(1150);
   EXPECT_EQ(supervisor.Stale(1101), "recorder");
   EXPECT_EQ(supervisor.Stale(1251), "can, recorder");
+  // A thread that ended its job on purpose is never stale again.
+  recorder.Retire();
+  EXPECT_EQ(supervisor.Stale(1251), "can");
+  EXPECT_EQ(supervisor.Stale(std::numeric_limits<std::int64_t>::max()), "can");
 }
 
 TEST(Supervisor, NotificationsReachTheSocketNamedByNotifySocket) {

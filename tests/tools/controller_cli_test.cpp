@@ -469,7 +469,8 @@ TEST(ControllerCli, TheGcsThreadSendsEveryUnitItsCommandsAndRecordsThem) {
   std::vector<std::uint64_t> received(3, 0), tracking(3, 0);
   // Drained as they come: a second of 500 datagrams would overflow a socket's buffer.
   std::thread drain([&] {
-    while (!done.load()) {
+    for (bool last = false; !last;) {  // (a last pass once done: nothing left behind)
+      last = done.load();
       for (std::size_t k = 0; k < units.size(); ++k) {
         units[k]->Receive([&](const spin::GcsCommandDatagram& c) {
           ++received[k];
@@ -645,7 +646,8 @@ TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
   std::atomic<bool> done{false};
   std::uint64_t commands = 0, tracking = 0;
   std::thread drain([&] {
-    while (!done.load()) {
+    for (bool last = false; !last;) {  // (a last pass once done: nothing left behind)
+      last = done.load();
       for (auto& u : units)
         u->Receive([&](const spin::GcsCommandDatagram& c) {
           ++commands;

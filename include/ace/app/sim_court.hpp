@@ -7,8 +7,8 @@
 // "Sim mode's court".
 #pragma once
 
-#include <atomic>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <memory>
 #include <string>
@@ -44,14 +44,11 @@ class SimCourt : public sim::EpisodeObserver {
   SimCourt(const SimCourt&) = delete;
   SimCourt& operator=(const SimCourt&) = delete;
 
-  // Episodes until `stop` is set (then the episode under way runs out unpaced and unsent).
-  // `beat` is called at every simulation step, with the process clock's time.
-  template <class Beat>
-  void Run(const std::atomic<bool>& stop, Beat&& beat) {
-    stop_ = &stop;
-    beat_ = [&beat](std::int64_t now) { beat(now); };
-    RunEpisodes();
-  }
+  // Episodes until `stop` says so (then the episode under way runs out unpaced and unsent, and
+  // the datagrams not yet due are dropped). `beat` is called with the process clock's time at
+  // every step and at least every 20 ms while waiting (the pause between episodes is longer
+  // than a heartbeat's staleness).
+  void Run(std::function<bool()> stop, std::function<void(std::int64_t)> beat);
 
   // Called with the truth at every paced step (before Run).
   void SetTruthSink(std::function<void(const CourtTruth&)> sink) { truth_sink_ = std::move(sink); }
@@ -62,7 +59,10 @@ class SimCourt : public sim::EpisodeObserver {
                const sim::RobotState& robot) override;
 
  private:
-  void RunEpisodes();
+  // Sleeps until `until_ns`, beating and sending the datagrams that fall due on the way.
+  void WaitUntil(std::int64_t until_ns);
+  // Sends, in arrival order, every pending datagram due by `t_ns`.
+  void SendDue(std::int64_t t_ns);
   void Send(const sim::RigDatagram& d);
 
   const AceConfig* config_;
@@ -72,11 +72,11 @@ class SimCourt : public sim::EpisodeObserver {
   std::unique_ptr<sim::RigMasks> rig_;
   std::vector<std::uint16_t> ports_;
   int socket_ = -1;
-  const std::atomic<bool>* stop_ = nullptr;
+  std::function<bool()> stop_;
   std::function<void(std::int64_t)> beat_;
   std::function<void(const CourtTruth&)> truth_sink_;
   std::vector<sim::RigDatagram> rendered_;
-  std::vector<sim::RigDatagram> pending_;  // by arrival
+  std::deque<sim::RigDatagram> pending_;  // by arrival
   SimCourtCounts counts_;
 };
 

@@ -40,12 +40,12 @@ std::string GcsEventsTopic(std::size_t unit);
 // `/gcs/<k>/state`: ace::msgs::GazeState at each of unit k's commands.
 std::string GcsStateTopic(std::size_t unit);
 
-// Records everything the simulator reports. Truth and events are logged at their time, the
-// measurements at their arrival time (publish time: capture time).
 // `/truth/ball`'s message: the true ball at `stamp_ns`.
 msgs::TruthBall ToTruthBallMessage(std::int64_t stamp_ns, std::uint32_t episode, bool in_flight,
                                    const physics::BallState& ball);
 
+// Records everything the simulator reports. Truth and events are logged at their time, the
+// measurements at their arrival time (publish time: capture time).
 class SimLogWriter : public sim::EpisodeObserver {
  public:
   // Creates the file (throws naming it) and records `config_yaml` as metadata.

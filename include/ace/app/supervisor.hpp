@@ -17,6 +17,11 @@ class Heartbeat {
  public:
   explicit Heartbeat(std::string name) : name_(std::move(name)) {}
   void Beat(std::int64_t now_ns) { last_ns_.store(now_ns, std::memory_order_release); }
+  // A thread whose job has ended on purpose (sim mode's court after a stop or a failure): never
+  // stale again, so that it does not hold WATCHDOG=1 back while the others go on.
+  void Retire() {
+    last_ns_.store(std::numeric_limits<std::int64_t>::max(), std::memory_order_release);
+  }
   std::int64_t last_ns() const { return last_ns_.load(std::memory_order_acquire); }
   const std::string& name() const { return name_; }
 
