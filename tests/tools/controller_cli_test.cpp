@@ -430,14 +430,17 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
       EXPECT_NEAR(got[trigger][i], p[i], 0.01) << "trigger " << trigger;
   }
 
-  // The log holds every datagram as it arrived, so the session replays: the replay's points and
-  // states are the live run's, byte for byte.
+  // The log holds every datagram as it arrived, so the session replays (with the same
+  // configuration: the frame deadline decides which datagrams a frame gets): the replay's points
+  // and states are the live run's, byte for byte.
   std::size_t sent = 0;
   for (const auto& [trigger, frame] : datagrams)
     sent += frame.size();
   const auto replayed = TestDir() / "udp_replayed.mcap";
-  ASSERT_EQ(RunBinary("ace-controller", data + "--mode replay --log " + recorded.string() +
-                                            " --record " + replayed.string())
+  ASSERT_EQ(RunBinary("ace-controller", data +
+                                            "--mode replay --set perception.pipeline.deadline=1.0 "
+                                            "--log " +
+                                            recorded.string() + " --record " + replayed.string())
                 .status,
             0);
   std::map<std::string, std::vector<std::vector<std::byte>>> live, replay;
