@@ -35,17 +35,13 @@ ControllerReplayReport ReplayController(const AceConfig& config, const std::file
   CanCycle cycle(config, clock);
   // The gaze control runs as the daemon's would with daemon.gcs.ports set; nothing is sent.
   std::unique_ptr<GcsStage> gcs;
-  std::vector<std::string> gcs_units;
-  if (!config.daemon.gcs_ports.empty()) {
-    gcs = std::make_unique<GcsStage>(config);
-    for (const spin::GcsGeometry& g : config.gaze.systems)
-      gcs_units.push_back(g.name);
-  }
+  if (!config.daemon.gcs_ports.empty()) gcs = std::make_unique<GcsStage>(config);
   std::unique_ptr<ControllerRecorder> recorder;
   if (record) {
-    recorder = std::make_unique<ControllerRecorder>(*record, config.log, config.resolved_yaml,
-                                                    cycle.bus_names(), gcs_units,
-                                                    /*wall_timing=*/false);
+    recorder = std::make_unique<ControllerRecorder>(
+        *record, config.log, config.resolved_yaml, cycle.bus_names(),
+        gcs ? gcs->unit_names() : std::vector<std::string>{},
+        /*wall_timing=*/false);
   }
   cycle.EnableRecording(recorder != nullptr);
 

@@ -29,18 +29,17 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       datagram_samples_(options_.record ? config.daemon.recorder_queue : 1),  // 1.5 kB a slot
       gcs_samples_(config.daemon.recorder_queue),
       court_truth_(config.daemon.recorder_queue) {
-  std::vector<std::string> gcs_units;
   if (!config_.daemon.gcs_ports.empty()) {
     gcs_ = std::make_unique<GcsStage>(config_);
     for (std::size_t k = 0; k < gcs_->units(); ++k) {
-      gcs_units.push_back(config_.gaze.systems[k].name);
       gcs_senders_.push_back(std::make_unique<spin::GcsCommandSender>(config_.daemon.gcs_address,
                                                                       config_.daemon.gcs_ports[k]));
     }
   }
   if (options_.record) {
     recorder_ = std::make_unique<ControllerRecorder>(
-        *options_.record, config_.log, config_.resolved_yaml, cycle_->bus_names(), gcs_units,
+        *options_.record, config_.log, config_.resolved_yaml, cycle_->bus_names(),
+        gcs_ ? gcs_->unit_names() : std::vector<std::string>{},
         /*wall_timing=*/true);
   }
   if (config_.daemon.telemetry) {
@@ -56,7 +55,7 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       ++frames_;
       if (o.result.status == perception::TriangulationStatus::kOk) ++points_;
       if (recorder_ && !perception_samples_.TryPush(o)) {
-        perception_dropped_.fetch_add(1, std::memory_order_relaxed);
+        queue_drops_.fetch_add(1, std::memory_order_relaxed);
       }
       latest_ball_.Write(o);
       if (gcs_) {
@@ -69,14 +68,13 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       perception_->SetDatagramTap([this](std::span<const std::uint8_t> d, std::int64_t now) {
         ReceivedDatagram& r = received_;
         if (d.size() > r.bytes.size()) {
-          perception_dropped_.fetch_add(1, std::memory_order_relaxed);
+          queue_drops_.fetch_add(1, std::memory_order_relaxed);
           return;
         }
         r.arrival_ns = now;
         r.size = static_cast<std::uint16_t>(d.size());
         std::copy(d.begin(), d.end(), r.bytes.begin());
-        if (!datagram_samples_.TryPush(r))
-          perception_dropped_.fetch_add(1, std::memory_order_relaxed);
+        if (!datagram_samples_.TryPush(r)) queue_drops_.fetch_add(1, std::memory_order_relaxed);
       });
     }
     if (telemetry_) telemetry_->SetBallSource(&latest_ball_);
@@ -84,7 +82,7 @@ Daemon::Daemon(const AceConfig& config, DaemonOptions options, core::Clock& cloc
       court_ = std::make_unique<SimCourt>(config_, receiver_->ports(), clock);
     if (court_ && recorder_) {
       court_->SetTruthSink([this](const CourtTruth& t) {
-        if (!court_truth_.TryPush(t)) perception_dropped_.fetch_add(1, std::memory_order_relaxed);
+        if (!court_truth_.TryPush(t)) queue_drops_.fetch_add(1, std::memory_order_relaxed);
       });
     }
   }
@@ -225,9 +223,8 @@ void Daemon::GcsThread() {
     const std::int64_t now = clock_->NowNs();
     for (const GcsCommandSample& c : gcs_->Step(now)) {
       gcs_senders_[c.unit]->Send(c.command, c.unit, now);
-      if (c.command.tracking) ++gcs_tracking_;
       if (recorder_ && !gcs_samples_.TryPush(c))
-        gcs_dropped_.fetch_add(1, std::memory_order_relaxed);
+        queue_drops_.fetch_add(1, std::memory_order_relaxed);
     }
     // The units hold their last command once the link goes quiet (gcs.command_timeout).
     if (can_done_.load(std::memory_order_acquire)) break;
@@ -403,8 +400,7 @@ DaemonSummary Daemon::Join() {
   summary_.period_min_ns = period.min_ns();
   summary_.period_max_ns = period.max_ns();
   summary_.recorded = recorder_ ? recorder_->written() : 0;
-  summary_.dropped = cycle_->dropped() + perception_dropped_.load(std::memory_order_relaxed) +
-                     gcs_dropped_.load(std::memory_order_relaxed);
+  summary_.dropped = cycle_->dropped() + queue_drops_.load(std::memory_order_relaxed);
   if (receiver_) summary_.datagrams = receiver_->counts().datagrams;
   summary_.frames = frames_;
   summary_.points = points_;
@@ -413,7 +409,7 @@ DaemonSummary Daemon::Join() {
       summary_.gcs_commands += gcs_->controller(k).counters().commands;
       summary_.gcs_send_failed += gcs_senders_[k]->dropped();
     }
-    summary_.gcs_tracking = gcs_tracking_;
+    summary_.gcs_tracking = gcs_->tracking_commands();
   }
   if (court_) {
     summary_.court_episodes = court_->counts().episodes;

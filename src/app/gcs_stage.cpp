@@ -45,6 +45,22 @@ GcsStage::GcsStage(const AceConfig& config)
     commands_[k].unit = static_cast<std::uint8_t>(k);
 }
 
+std::vector<std::string> GcsStage::unit_names() const {
+  std::vector<std::string> names;
+  for (const spin::GazeController& c : controllers_)
+    names.push_back(c.geometry().name);
+  return names;
+}
+
+std::uint64_t GcsStage::tracking_commands() const {
+  std::uint64_t n = 0;
+  for (const spin::GazeController& c : controllers_) {
+    const spin::GazeCounters& k = c.counters();
+    n += k.commands - k.home - k.no_prediction;  // (the two kinds of a command not tracking)
+  }
+  return n;
+}
+
 std::span<const GcsCommandSample> GcsStage::Step(std::int64_t now_ns) {
   const double now = static_cast<double>(now_ns) * 1e-9;
   for (std::size_t k = 0; k < controllers_.size(); ++k) {

@@ -53,7 +53,7 @@ void SimCourt::Run(std::function<bool()> stop, std::function<void(std::int64_t)>
     simulator_->RunEpisode(sampler.Sample(rng), hold, this);
     if (!stop_()) ++counts_.episodes;  // (the one run out after a stop does not count)
   }
-  pending_.clear();
+  rig_->DropPending();
   stop_ = {};
   beat_ = {};
 }
@@ -64,12 +64,8 @@ void SimCourt::OnTruth(std::uint32_t episode, double t, const physics::BallState
   const std::int64_t step_ns = origin_ns_ + std::llround(t * 1e9);
   WaitUntil(step_ns);
   if (truth_sink_) truth_sink_({step_ns, episode, in_flight, ball});
-  rendered_.clear();
-  if (rig_->Render(t, ball, robot, rendered_)) {
-    for (sim::RigDatagram& d : rendered_)
-      pending_.push_back(std::move(d));
-  }
-  SendDue(step_ns);
+  rig_->Render(t, ball, robot);
+  rig_->TakeArrived(step_ns, [this](const sim::RigDatagram& d) { Send(d); });
 }
 
 void SimCourt::WaitUntil(std::int64_t until_ns) {
@@ -77,19 +73,12 @@ void SimCourt::WaitUntil(std::int64_t until_ns) {
   for (;;) {
     const std::int64_t now = clock_->NowNs();
     beat_(now);
-    SendDue(std::min(now, until_ns));
+    rig_->TakeArrived(std::min(now, until_ns), [this](const sim::RigDatagram& d) { Send(d); });
     if (now >= until_ns) return;
     std::int64_t wake = std::min(until_ns, now + kBeatEveryNs);
     // (the datagrams of an episode's last frames fall due in the pause after it)
-    if (!pending_.empty()) wake = std::min(wake, std::max(now, pending_.front().arrival_ns));
+    if (const auto next = rig_->next_arrival()) wake = std::min(wake, std::max(now, *next));
     clock_->SleepUntil(wake);
-  }
-}
-
-void SimCourt::SendDue(std::int64_t t_ns) {
-  while (!pending_.empty() && pending_.front().arrival_ns <= t_ns) {
-    Send(pending_.front());
-    pending_.pop_front();
   }
 }
 

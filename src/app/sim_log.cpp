@@ -38,21 +38,17 @@ void SimLogWriter::EnableCameraMasks(std::vector<perception::CameraModel> rig,
 
 void SimLogWriter::RecordMasks(double t, const physics::BallState& ball,
                                const sim::RobotState& robot) {
-  masks_->rendered.clear();
-  if (!masks_->rig->Render(t, ball, robot, masks_->rendered)) return;
-  for (sim::RigDatagram& d : masks_->rendered)
-    masks_->pending.push_back(std::move(d));
+  masks_->rig->Render(t, ball, robot);  // written once the log reaches their arrival
 }
 
 void SimLogWriter::FlushMasks(std::optional<std::uint64_t> log_time) {
   if (!masks_) return;
-  while (!masks_->pending.empty() &&
-         (!log_time || LogTime(masks_->pending.front().arrival_ns) <= *log_time)) {
-    const sim::RigDatagram& p = masks_->pending.front();
-    writer_.Write(masks_->channels[p.camera], LogTime(p.arrival_ns), LogTime(p.exposure_ns),
-                  std::as_bytes(std::span(p.bytes)));
-    masks_->pending.pop_front();
-  }
+  std::optional<std::int64_t> until;
+  if (log_time) until = static_cast<std::int64_t>(*log_time);
+  masks_->rig->TakeArrived(until, [&](const sim::RigDatagram& d) {
+    writer_.Write(masks_->channels[d.camera], LogTime(d.arrival_ns), LogTime(d.exposure_ns),
+                  std::as_bytes(std::span(d.bytes)));
+  });
 }
 
 std::string GcsEventsTopic(std::size_t unit) {

@@ -34,8 +34,7 @@ RigMasks::RigMasks(std::vector<perception::CameraModel> rig, const CameraMasksCo
       collision_(robot.urdf, robot.collision),
       renderer_(std::move(rig), config.masks, seed) {}
 
-bool RigMasks::Render(double t, const physics::BallState& ball, const RobotState& robot,
-                      std::vector<RigDatagram>& out) {
+bool RigMasks::Render(double t, const physics::BallState& ball, const RobotState& robot) {
   const std::int64_t step = std::llround(t / command_period_);
   if (step % periods_per_trigger_ != 0) return false;
   const auto trigger = static_cast<std::uint64_t>(step / periods_per_trigger_);
@@ -71,7 +70,7 @@ bool RigMasks::Render(double t, const physics::BallState& ball, const RobotState
     header.width = static_cast<std::uint16_t>(c.width);
     header.height = static_cast<std::uint16_t>(c.height);
     for (auto& bytes : perception::EncodeMask(header, runs_, config_.max_datagram))
-      out.push_back({exposure, arrival, k, std::move(bytes)});
+      pending_.push_back({exposure, arrival, k, std::move(bytes)});
   }
   return true;
 }

@@ -109,6 +109,8 @@ TEST(GcsStage, LooksAtTheHomePointWithoutATrackAndOnceItIsLost) {
     EXPECT_EQ(stage.controller(k).counters().commands, 3u);
     EXPECT_EQ(stage.controller(k).counters().home, 2u);
   }
+  EXPECT_EQ(stage.tracking_commands(), 3u);  // one per unit
+  EXPECT_EQ(stage.unit_names(), (std::vector<std::string>{"side_right", "side_left", "robot_end"}));
 }
 
 TEST(GcsStage, TheRecordedCommandLeavesWhatTheControllerCannotKnowUnknown) {

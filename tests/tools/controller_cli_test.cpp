@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <numeric>
 #include <string>
 #include <thread>
 #include <vector>
@@ -61,19 +62,54 @@ DataOptions SourceTreeOptions() {
   return o;
 }
 
-// Three GCS units' receivers on loopback, on free ports; `ports` as daemon.gcs.ports takes them.
-struct GcsUnits {
+// Three GCS units' receivers on loopback, on free ports (`ports` as daemon.gcs.ports takes
+// them), counting the commands they take. While a controller runs they are drained on their own
+// thread (a second of 500 datagrams would overflow a socket's buffer); the counts are read once
+// it has stopped, after a last pass.
+class GcsUnits {
+ public:
+  GcsUnits() {
+    for (std::uint8_t k = 0; k < 3; ++k) {
+      receivers.push_back(std::make_unique<spin::GcsCommandReceiver>("127.0.0.1", 0, k));
+      ports += (k == 0 ? "" : ",") + std::to_string(receivers.back()->port());
+    }
+  }
+  ~GcsUnits() { StopDraining(); }
+
+  void ReceiveWaiting() {
+    for (std::size_t k = 0; k < receivers.size(); ++k) {
+      receivers[k]->Receive([&](const spin::GcsCommandDatagram& c) {
+        ++received[k];
+        tracking[k] += c.tracking;
+      });
+    }
+  }
+  void StartDraining() {
+    drain_ = std::thread([this] {
+      for (bool last = false; !last;) {
+        last = stop_.load();
+        ReceiveWaiting();
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    });
+  }
+  void StopDraining() {
+    stop_ = true;
+    if (drain_.joinable()) drain_.join();
+  }
+  std::uint64_t total(const std::vector<std::uint64_t>& counts) const {
+    return std::accumulate(counts.begin(), counts.end(), std::uint64_t{0});
+  }
+
   std::vector<std::unique_ptr<spin::GcsCommandReceiver>> receivers;
   std::string ports;
+  std::vector<std::uint64_t> received = std::vector<std::uint64_t>(3, 0);
+  std::vector<std::uint64_t> tracking = std::vector<std::uint64_t>(3, 0);
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::thread drain_;
 };
-GcsUnits OpenGcsUnits() {
-  GcsUnits u;
-  for (std::uint8_t k = 0; k < 3; ++k) {
-    u.receivers.push_back(std::make_unique<spin::GcsCommandReceiver>("127.0.0.1", 0, k));
-    u.ports += (k == 0 ? "" : ",") + std::to_string(u.receivers.back()->port());
-  }
-  return u;
-}
 
 const std::string kController = std::string(ACE_BINARY_DIR) + "/bin/ace-controller";
 
@@ -299,9 +335,7 @@ TEST(ControllerCli, TellsTheServiceManagerReadyWatchdogAndStopping) {
 // output, which the diff confirms (exit 0); another perception setting differs, and the diff says
 // where (exit 1).
 TEST(ControllerCli, ReplaysALogTheSameEveryTimeAndTheDiffSaysWhereNot) {
-  std::string data;
-  for (const std::string& assignment : SourceTreeDataPaths())
-    data += "--set " + assignment + " ";
+  const std::string data = SourceTreeOptions().text;
   const auto log = TestDir() / "replay_in.mcap";
   const ToolResult sim =
       RunTool(data + "sim run --shots 1 --robot hold --render cameras --out " + log.string());
@@ -465,32 +499,18 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
 // commands at gcs.rate_hz in sequence, none damaged or lost; without a track they look at the
 // home point; every command sent is in the log as /gcs/<k>/state.
 TEST(ControllerCli, TheGcsThreadSendsEveryUnitItsCommandsAndRecordsThem) {
-  GcsUnits gcs = OpenGcsUnits();
-  std::vector<std::unique_ptr<spin::GcsCommandReceiver>>& units = gcs.receivers;
+  GcsUnits gcs;
+  const auto& units = gcs.receivers;
   const std::string& ports = gcs.ports;
-  std::atomic<bool> done{false};
-  std::vector<std::uint64_t> received(3, 0), tracking(3, 0);
-  // Drained as they come: a second of 500 datagrams would overflow a socket's buffer.
-  std::thread drain([&] {
-    for (bool last = false; !last;) {  // (a last pass once done: nothing left behind)
-      last = done.load();
-      for (std::size_t k = 0; k < units.size(); ++k) {
-        units[k]->Receive([&](const spin::GcsCommandDatagram& c) {
-          ++received[k];
-          tracking[k] += c.tracking;
-        });
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-  });
+  const std::vector<std::uint64_t>& received = gcs.received;
+  const std::vector<std::uint64_t>& tracking = gcs.tracking;
+  gcs.StartDraining();
   const auto log = TestDir() / "controller_gcs.mcap";
   const ToolResult r = RunBinary("ace-controller",
                                  "--duration 1 --set daemon.telemetry.enabled=false "
                                  "--set daemon.gcs.ports=[" +
                                      ports + "] --record " + log.string());
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  done = true;
-  drain.join();
+  gcs.StopDraining();
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.err.find("gcs: commands at 500 Hz to UDP 127.0.0.1 port(s) " +
                        ports.substr(0, ports.find(','))),
@@ -553,8 +573,7 @@ TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
   }
   ASSERT_GT(frames.size(), 80u);
 
-  GcsUnits gcs = OpenGcsUnits();
-  std::vector<std::unique_ptr<spin::GcsCommandReceiver>>& units = gcs.receivers;
+  GcsUnits gcs;
   const std::string& ports = gcs.ports;
   args.insert(args.end(),
               {"--set", "daemon.perception.ports=[0]", "--set", "daemon.gcs.ports=[" + ports + "]",
@@ -574,11 +593,6 @@ TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
   };
-  std::vector<std::uint64_t> tracking(3, 0);
-  const auto drain = [&] {
-    for (std::size_t k = 0; k < units.size(); ++k)
-      units[k]->Receive([&](const spin::GcsCommandDatagram& c) { tracking[k] += c.tracking; });
-  };
   std::int64_t first_exposure = 0;
   std::memcpy(&first_exposure, frames.begin()->second.front().data() + 16, 8);
   const std::int64_t start = monotonic_ns() + 20'000'000;
@@ -590,7 +604,7 @@ TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
     const std::int64_t moved = start + (exposure - first_exposure);
     // Sent 2 ms after the exposure, as a camera's FPGA would.
     while (monotonic_ns() < moved + 2'000'000) {
-      drain();
+      gcs.ReceiveWaiting();
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
     for (auto& d : frame) {
@@ -602,13 +616,13 @@ TEST(ControllerCli, TheGcsThreadFollowsThePerceptionsTrack) {
   }
   close(sender);
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  drain();
+  gcs.ReceiveWaiting();
   controller.Signal(SIGTERM);
   ASSERT_EQ(controller.Wait(60), 0) << controller.err();
   // 0.4 s of flight at 500 Hz: 200 commands per unit, less the track's start and any frames the
   // loaded machine delivered late (the sanitizer build's perception falls behind: 55 there).
-  for (std::size_t k = 0; k < units.size(); ++k)
-    EXPECT_GT(tracking[k], kRealTime ? 100u : 10u) << "unit " << k;
+  for (std::size_t k = 0; k < gcs.tracking.size(); ++k)
+    EXPECT_GT(gcs.tracking[k], kRealTime ? 100u : 10u) << "unit " << k;
 }
 
 // Sim mode's court: the simulator's shots in real time, its cameras' datagrams over loopback UDP
@@ -643,22 +657,9 @@ TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
   const auto expected = points_of(offline);
   ASSERT_GT(expected.size(), 80u);  // (91: the ball flies past the holding robot)
 
-  GcsUnits gcs = OpenGcsUnits();
-  std::vector<std::unique_ptr<spin::GcsCommandReceiver>>& units = gcs.receivers;
+  GcsUnits gcs;
   const std::string& ports = gcs.ports;
-  std::atomic<bool> done{false};
-  std::uint64_t commands = 0, tracking = 0;
-  std::thread drain([&] {
-    for (bool last = false; !last;) {  // (a last pass once done: nothing left behind)
-      last = done.load();
-      for (auto& u : units)
-        u->Receive([&](const spin::GcsCommandDatagram& c) {
-          ++commands;
-          tracking += c.tracking;
-        });
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-  });
+  gcs.StartDraining();
   const auto recorded = TestDir() / "court_recorded.mcap";
   const ToolResult r = RunBinary(
       "ace-controller", data + "--duration " + (kRealTime ? "2" : "8") +
@@ -667,9 +668,7 @@ TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
                             "--set perception.pipeline.deadline=1.0 "
                             "--set daemon.gcs.ports=[" +
                             ports + "] --record " + recorded.string());
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  done = true;
-  drain.join();
+  gcs.StopDraining();
   ASSERT_EQ(r.status, 0) << r.err;
   unsigned long long datagrams = 0, shots = 0, sent = 0;
   const std::size_t at = r.out.find("; court: ");
@@ -705,6 +704,7 @@ TEST(ControllerCli, SimModesCourtPlaysTheSimulatorsShotsThroughThePerception) {
   EXPECT_GT(e["detection_rate"].get<double>(), 0.99) << eval.out;
   EXPECT_EQ(compared, expected.size());
   // The units follow the ball for most of its flight (the rest: home between shots).
+  const std::uint64_t commands = gcs.total(gcs.received), tracking = gcs.total(gcs.tracking);
   EXPECT_GT(tracking, commands / 3) << tracking << " of " << commands;
   // And aim at it: the court's truth through each unit's commanded mirrors (96 to 98 % within
   // 20 px over 5 s here; the rest is the tracks' first frames).

@@ -111,7 +111,9 @@ class Daemon {
   core::SpscQueue<PerceptionOutput> perception_samples_;  // to the recorder
   core::SpscQueue<ReceivedDatagram> datagram_samples_;    // to the recorder
   core::Mailbox<PerceptionOutput> latest_ball_;           // to telemetry
-  std::atomic<std::uint64_t> perception_dropped_{0};
+  // What the queues to the recorder refused, but the CAN thread's (the perception's datagrams and
+  // outputs, the gcs commands, the court's truth).
+  std::atomic<std::uint64_t> queue_drops_{0};
   std::uint64_t frames_ = 0, points_ = 0;  // the perception thread's
   ReceivedDatagram received_;              // the perception thread's, for the tap
   std::unique_ptr<SimCourt> court_;
@@ -120,8 +122,6 @@ class Daemon {
   core::Mailbox<perception::TrackSnapshot> gcs_track_;                // perception -> gcs
   core::SpscQueue<GcsCommandSample> gcs_samples_;                     // to the recorder
   core::SpscQueue<CourtTruth> court_truth_;                           // to the recorder
-  std::atomic<std::uint64_t> gcs_dropped_{0};
-  std::uint64_t gcs_tracking_ = 0;  // the gcs thread's
   std::atomic<bool> stop_requested_{false};
   std::atomic<bool> ready_{false};  // every bus configured once
   std::atomic<bool> can_done_{false};

@@ -43,6 +43,9 @@ class GcsStage {
   std::span<const GcsCommandSample> Step(std::int64_t now_ns);
 
   std::size_t units() const { return controllers_.size(); }
+  std::vector<std::string> unit_names() const;  // gcs.units' names, in its order
+  // Commands so far that followed a track, all units'.
+  std::uint64_t tracking_commands() const;
   const spin::GazeController& controller(std::size_t unit) const { return controllers_[unit]; }
   std::int64_t period_ns() const { return period_ns_; }
 

@@ -8,7 +8,6 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <memory>
 #include <string>
@@ -61,8 +60,6 @@ class SimCourt : public sim::EpisodeObserver {
  private:
   // Sleeps until `until_ns`, beating and sending the datagrams that fall due on the way.
   void WaitUntil(std::int64_t until_ns);
-  // Sends, in arrival order, every pending datagram due by `t_ns`.
-  void SendDue(std::int64_t t_ns);
   void Send(const sim::RigDatagram& d);
 
   const AceConfig* config_;
@@ -75,8 +72,6 @@ class SimCourt : public sim::EpisodeObserver {
   std::function<bool()> stop_;
   std::function<void(std::int64_t)> beat_;
   std::function<void(const CourtTruth&)> truth_sink_;
-  std::vector<sim::RigDatagram> rendered_;
-  std::deque<sim::RigDatagram> pending_;  // by arrival
   SimCourtCounts counts_;
 };
 

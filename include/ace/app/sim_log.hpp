@@ -8,7 +8,6 @@
 #include <TruthBall.h>
 
 #include <cstdint>
-#include <deque>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -97,8 +96,6 @@ class SimLogWriter : public sim::EpisodeObserver {
   struct CameraMasks {
     std::unique_ptr<sim::RigMasks> rig;
     std::vector<std::uint16_t> channels;  // per camera
-    std::vector<sim::RigDatagram> rendered;
-    std::deque<sim::RigDatagram> pending;  // rendered, written once the log reaches their arrival
   };
   std::optional<CameraMasks> masks_;
 

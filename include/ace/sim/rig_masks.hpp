@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -36,9 +37,23 @@ class RigMasks {
            std::uint64_t seed, std::int64_t clock_origin_ns = 0);
 
   // At simulation time t: if t is a trigger not rendered yet (the cameras' grid, t = k period
-  // from 0), appends every camera's datagrams, camera by camera, to `out` and returns true.
-  bool Render(double t, const physics::BallState& ball, const RobotState& robot,
-              std::vector<RigDatagram>& out);
+  // from 0), queues every camera's datagrams, camera by camera, until their arrival, and returns
+  // true.
+  bool Render(double t, const physics::BallState& ball, const RobotState& robot);
+  // Hands each queued datagram that has arrived by `t_ns` (every one without it) to `take`, in
+  // arrival order, and drops it from the queue.
+  template <class Take>
+  void TakeArrived(std::optional<std::int64_t> t_ns, Take&& take) {
+    while (!pending_.empty() && (!t_ns || pending_.front().arrival_ns <= *t_ns)) {
+      take(pending_.front());
+      pending_.pop_front();
+    }
+  }
+  // The next queued datagram's arrival, if any.
+  std::optional<std::int64_t> next_arrival() const {
+    return pending_.empty() ? std::nullopt : std::optional(pending_.front().arrival_ns);
+  }
+  void DropPending() { pending_.clear(); }
 
   const std::vector<perception::CameraModel>& cameras() const { return renderer_.cameras(); }
   const CameraMasksConfig& config() const { return config_; }
@@ -57,6 +72,7 @@ class RigMasks {
   std::vector<robot::Box> boxes_;
   std::vector<perception::MaskRun> runs_;
   std::optional<std::uint64_t> last_trigger_;
+  std::deque<RigDatagram> pending_;  // by arrival: triggers in order, one arrival each
 };
 
 }  // namespace ace::sim
