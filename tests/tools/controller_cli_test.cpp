@@ -111,8 +111,6 @@ class GcsUnits {
   std::thread drain_;
 };
 
-const std::string kController = std::string(ACE_BINARY_DIR) + "/bin/ace-controller";
-
 // The robot states a log holds, in order.
 std::vector<msgs::RobotState> RobotStates(const std::filesystem::path& path,
                                           io::McapReadReport* report = nullptr) {
@@ -128,12 +126,15 @@ std::vector<msgs::RobotState> RobotStates(const std::filesystem::path& path,
   return states;
 }
 
-// A running ace-controller with its stderr going to a file.
-class Controller {
+// A running binary of ours with its stdout and stderr going to files.
+class Process {
  public:
-  explicit Controller(const std::vector<std::string>& args) {
-    err_ = TestDir() / ("controller_" + std::to_string(counter_++) + ".err");
-    std::vector<std::string> argv_text{kController};
+  Process(const std::string& binary, const std::vector<std::string>& args) {
+    const std::string stem = TestDir() / ("process_" + std::to_string(counter_++));
+    out_ = stem + ".out";
+    err_ = stem + ".err";
+    const std::string path = std::string(ACE_BINARY_DIR) + "/bin/" + binary;
+    std::vector<std::string> argv_text{path};
     argv_text.insert(argv_text.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (std::string& a : argv_text)
@@ -141,12 +142,14 @@ class Controller {
     argv.push_back(nullptr);
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 1, out_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_addopen(&actions, 2, err_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    EXPECT_EQ(posix_spawn(&pid_, kController.c_str(), &actions, nullptr, argv.data(), environ), 0);
+    EXPECT_EQ(posix_spawn(&pid_, path.c_str(), &actions, nullptr, argv.data(), environ), 0);
     posix_spawn_file_actions_destroy(&actions);
   }
-  ~Controller() {
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+  ~Process() {
     if (pid_ > 0 && !reaped_) {
       kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
@@ -175,13 +178,21 @@ class Controller {
     }
     return -1;
   }
+  std::string out() const { return ReadText(out_); }
   std::string err() const { return ReadText(err_); }
 
  private:
   static inline int counter_ = 0;
-  std::filesystem::path err_;
+  std::string out_;
+  std::string err_;
   pid_t pid_ = -1;
   bool reaped_ = false;
+};
+
+// A running ace-controller.
+class Controller : public Process {
+ public:
+  explicit Controller(const std::vector<std::string>& args) : Process("ace-controller", args) {}
 };
 
 void ExpectStoppedUnderControl(const std::vector<msgs::RobotState>& states) {
@@ -418,14 +429,13 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
   ASSERT_TRUE(controller.WaitFor("port(s) ", 30)) << controller.err();
   const std::string err = controller.err();
   const int port = std::stoi(err.substr(err.find("port(s) ") + 8));
-  ToolResult echo;
-  std::thread echo_thread([&] {
-    echo =
-        RunTool("dds echo /perception/ball_state --count 1 --timeout 30 --domain " + ball_domain);
-  });
-  // Best effort has no history for late joiners: give the echo's reader time to be discovered,
-  // and send a frame every 50 ms rather than every 5 (the tracker goes by the exposure times).
-  std::this_thread::sleep_for(std::chrono::seconds(2));
+  // Best effort has no history for late joiners: send once the echo has matched the daemon's
+  // writer and the writer's side of the discovery has had a second to finish too, and a frame
+  // every 50 ms rather than every 5 (the tracker goes by the exposure times).
+  Process echo("ace-tool", {"dds", "echo", "/perception/ball_state", "--count", "1", "--timeout",
+                            "30", "--domain", ball_domain});
+  ASSERT_TRUE(echo.WaitFor("matched", 60)) << echo.err();
+  std::this_thread::sleep_for(std::chrono::seconds(1));
   const int sender = socket(AF_INET, SOCK_DGRAM, 0);
   ASSERT_GE(sender, 0);
   sockaddr_in to{};
@@ -441,12 +451,11 @@ TEST(ControllerCli, ThePerceptionThreadTurnsUdpMasksIntoRecordedPoints) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   close(sender);
-  echo_thread.join();
+  ASSERT_EQ(echo.Wait(60), 0) << echo.out() << echo.err();
   controller.Signal(SIGTERM);
   ASSERT_EQ(controller.Wait(60), 0) << controller.err();
-  ASSERT_EQ(echo.status, 0) << echo.out << echo.err;
-  const nlohmann::json ball = nlohmann::json::parse(echo.out)["message"];
-  EXPECT_TRUE(expected.count(ball["trigger_index"].get<std::uint64_t>())) << echo.out;
+  const nlohmann::json ball = nlohmann::json::parse(echo.out())["message"];
+  EXPECT_TRUE(expected.count(ball["trigger_index"].get<std::uint64_t>())) << echo.out();
 
   std::map<std::uint64_t, std::array<double, 3>> got;
   io::McapReader reader(recorded);

@@ -34,41 +34,52 @@ nlohmann::json Json(const Message& m, std::string_view type) {
 
 template <class PubSubType>
 int Echo(io::DdsParticipant& participant, const std::string& topic, std::string_view type,
-         io::DdsQos qos, int count, double timeout_s, std::ostream& out) {
+         io::DdsQos qos, int count, double timeout_s, std::ostream& out, std::ostream& log) {
   io::DdsReader<PubSubType> reader(participant, io::DdsTopicName(topic), qos);
   typename PubSubType::type sample;
   int printed = 0;
-  while (count == 0 || printed < count) {
-    if (!reader.WaitForSample(timeout_s)) break;
+  bool announced = false;
+  const auto timeout = std::chrono::duration<double>(timeout_s);
+  auto last_sample = Clock::now();
+  while ((count == 0 || printed < count) && Clock::now() - last_sample < timeout) {
+    // Best-effort writers keep no history for late joiners: say when one is there, so that a
+    // script can start its publisher then.
+    if (!announced && reader.matched() > 0) {
+      log << "dds echo: " << topic << ": matched " << reader.matched() << " writer(s)\n";
+      log.flush();
+      announced = true;
+    }
+    if (!reader.WaitForSample(0.05)) continue;
     while (reader.Take(sample) && (count == 0 || printed < count)) {
       out << nlohmann::json{{"topic", topic}, {"message", Json(sample, type)}}.dump() << '\n';
       out.flush();
       ++printed;
     }
+    last_sample = Clock::now();
   }
   return printed > 0 ? 0 : 1;
 }
 
 }  // namespace
 
-int RunDdsEcho(int domain, const std::string& topic, int count, double timeout_s,
-               std::ostream& out) {
+int RunDdsEcho(int domain, const std::string& topic, int count, double timeout_s, std::ostream& out,
+               std::ostream& log) {
   io::DdsParticipant participant(domain, "ace-tool");
   if (topic == app::kRobotStateTopic) {
     return Echo<msgs::RobotStatePubSubType>(participant, topic, "ace::msgs::RobotState",
-                                            io::DdsQos::kTelemetry, count, timeout_s, out);
+                                            io::DdsQos::kTelemetry, count, timeout_s, out, log);
   }
   if (topic == app::kCanDiagnosticsTopic) {
     return Echo<msgs::CanDiagnosticsPubSubType>(participant, topic, "ace::msgs::CanDiagnostics",
-                                                io::DdsQos::kTelemetry, count, timeout_s, out);
+                                                io::DdsQos::kTelemetry, count, timeout_s, out, log);
   }
   if (topic == app::kPerceptionStateTopic) {
     return Echo<msgs::TrackedBallPubSubType>(participant, topic, "ace::msgs::TrackedBall",
-                                             io::DdsQos::kTelemetry, count, timeout_s, out);
+                                             io::DdsQos::kTelemetry, count, timeout_s, out, log);
   }
   if (topic == app::kCommandResultTopic) {
     return Echo<msgs::CommandResultPubSubType>(participant, topic, "ace::msgs::CommandResult",
-                                               io::DdsQos::kCommand, count, timeout_s, out);
+                                               io::DdsQos::kCommand, count, timeout_s, out, log);
   }
   out << nlohmann::json{{"error", "unknown topic " + topic +
                                       ": expected /robot/state, /diagnostics/can, "

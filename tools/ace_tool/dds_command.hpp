@@ -8,10 +8,11 @@
 namespace ace::tool {
 
 // Prints up to `count` samples (0 = until `timeout_s` passes without one) of a daemon topic:
-// /robot/state, /diagnostics/can or /command/result. Returns 0, 1 if none came within the
-// timeout, 2 for an unknown topic.
-int RunDdsEcho(int domain, const std::string& topic, int count, double timeout_s,
-               std::ostream& out);
+// /robot/state, /diagnostics/can, /perception/ball_state or /command/result, to `out`; tells
+// `log` once when the first writer is matched. Returns 0, 1 if none came within the timeout, 2
+// for an unknown topic.
+int RunDdsEcho(int domain, const std::string& topic, int count, double timeout_s, std::ostream& out,
+               std::ostream& log);
 
 // Sends `kind` (arm, disarm, stop, select-policy, serve) and prints the daemon's answer as JSON.
 // Returns 0 when accepted, 1 when refused or unanswered within `timeout_s`, 2 for an unknown

@@ -77,7 +77,9 @@ int main(int argc, char** argv) {
   std::string dds_kind;
   std::string dds_policy;
   CLI::App* dds_echo = dds->add_subcommand("echo", "print a topic's samples as JSON lines");
-  dds_echo->add_option("topic", dds_topic, "/robot/state, /diagnostics/can or /command/result")
+  dds_echo
+      ->add_option("topic", dds_topic,
+                   "/robot/state, /diagnostics/can, /perception/ball_state or /command/result")
       ->required();
   dds_echo->add_option("--count", dds_count, "stop after this many samples (0 = no limit)");
   CLI::App* dds_send = dds->add_subcommand("send-command", "send ace-controller a command");
@@ -304,7 +306,8 @@ int main(int argc, char** argv) {
     }
     if (*dds) {
       const int domain = dds_domain >= 0 ? dds_domain : resolved.daemon.telemetry_domain;
-      if (*dds_echo) return tool::RunDdsEcho(domain, dds_topic, dds_count, dds_timeout, std::cout);
+      if (*dds_echo)
+        return tool::RunDdsEcho(domain, dds_topic, dds_count, dds_timeout, std::cout, std::cerr);
       return tool::RunDdsSendCommand(domain, dds_kind, dds_policy, dds_timeout, std::cout);
     }
     if (*config) {

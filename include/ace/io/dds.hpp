@@ -84,6 +84,8 @@ class DdsReader {
   bool WaitForSample(double timeout_s) {
     return reader_->wait_for_unread_message(eprosima::fastrtps::Duration_t(timeout_s));
   }
+  // Writers matched so far.
+  int matched() const;
 
  private:
   eprosima::fastdds::dds::DataReader* reader_;
@@ -93,6 +95,13 @@ template <class PubSubType>
 int DdsWriter<PubSubType>::matched() const {
   eprosima::fastdds::dds::PublicationMatchedStatus status;
   writer_->get_publication_matched_status(status);
+  return status.current_count;
+}
+
+template <class PubSubType>
+int DdsReader<PubSubType>::matched() const {
+  eprosima::fastdds::dds::SubscriptionMatchedStatus status;
+  reader_->get_subscription_matched_status(status);
   return status.current_count;
 }
 
