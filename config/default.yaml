@@ -234,6 +234,16 @@ gcs:                       # gaze control: the three event cameras' mirrors and 
     side_left:  {aperture: [0.0, 2.5, 1.2], boresight: [0.0, -1.0, -0.08]}
     robot_end:  {aperture: [-3.5, 0.0, 2.0], boresight: [1.0, 0.0, -0.25]}
 
+policy:                    # the policy step and the model-based striker (docs/policy.md)
+  period: 0.008              # between policy steps: a whole number of command periods, at most the 32 ms horizon [s]
+  striker:                   # `ace-tool sim run --robot striker`
+    strike_x: -1.5           # it meets the ball where it crosses this plane after its bounce [m]
+    target_depth: 0.9        # aimed landing |x| on the opponent's half [m]
+    face_tilt_deg: 10.0      # racket face normal above the horizontal [deg]
+    swing_time: 1.0          # the swing begins at most this long before the hit [s]
+    follow_time: 0.15        # from the hit back to rest [s]
+    max_velocity_fraction: 0.8  # of each joint's velocity limit the stroke may ask [-]
+
 daemon:                    # ace-controller (docs/operations.md)
   mode: sim                # live: SocketCAN and the real sensors; sim: the simulated drives; replay: a sensor log (--log)
   lock_memory: true        # mlockall at start-up (needs CAP_IPC_LOCK or LimitMEMLOCK=infinity)

@@ -2,13 +2,13 @@
 # both `ace-bench` (Google Benchmark's own main) and `ace-tool bench`.
 add_library(ace_bench_cases OBJECT bench/bench_config.cpp bench/physics_bench.cpp bench/mcap_bench.cpp
             bench/robot_bench.cpp bench/collision_bench.cpp bench/sim_bench.cpp
-            bench/control_bench.cpp bench/perception_bench.cpp bench/spin_bench.cpp)
+            bench/control_bench.cpp bench/perception_bench.cpp bench/spin_bench.cpp bench/policy_bench.cpp)
 target_include_directories(ace_bench_cases PUBLIC bench)
 # The known-solution QPs of the solver's tests, shared with its benchmark (header only).
 target_include_directories(ace_bench_cases PRIVATE ${PROJECT_SOURCE_DIR}/tests/fixtures)
 # The collision benchmark reads the robot's URDF and geometry from the source tree.
 target_compile_definitions(ace_bench_cases PRIVATE ACE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(ace_bench_cases PUBLIC ace_app ace_control ace_sim ace_spin Ceres::ceres benchmark::benchmark
+target_link_libraries(ace_bench_cases PUBLIC ace_app ace_control ace_policy ace_sim ace_spin Ceres::ceres benchmark::benchmark
                       PRIVATE ace_build_flags)
 
 add_executable(ace-bench $<TARGET_OBJECTS:ace_bench_cases>)

@@ -73,6 +73,8 @@ AceConfig ParseAceConfig(const core::ConfigDocument& document) {
   config.log = ParseLogOptions(root.Child("log"));
   config.gaze = spin::ParseGazeConfig(root.Child("gcs"));
   config.spin = spin::ParseSpinConfig(root.Child("spin"));
+  config.policy =
+      policy::ParsePolicyConfig(root.Child("policy"), config.joint_dynamics.command_period);
   config.demo = ParseDemoConfig(root.Child("demo"));
   config.daemon =
       ParseDaemonConfig(root.Child("daemon"), config.joint_dynamics, config.gaze.systems.size());

@@ -8,8 +8,6 @@
 #include <numbers>
 #include <string>
 
-#include <Eigen/QR>
-
 namespace ace::sim {
 namespace {
 
@@ -150,10 +148,7 @@ void HoldController::Command(double, std::span<robot::JointCommand> out) {
 }
 
 ScriptedStriker::ScriptedStriker(World& world, const ScriptedConfig& config)
-    : world_(world),
-      config_(config),
-      solver_(world.predictor(), world.racket_model()),
-      ready_(ReadyPose(world)) {}
+    : world_(world), config_(config), planner_(world), ready_(ReadyPose(world)) {}
 
 ScriptedStriker::Quintic ScriptedStriker::MakeQuintic(double t0, double duration, double q0,
                                                       double v0, double q1, double v1) {
@@ -200,51 +195,29 @@ void ScriptedStriker::Reference(std::size_t j, double t, double& q, double& qd, 
 
 void ScriptedStriker::BeginEpisode(const World& world, const InitialState& initial) {
   planned_ = false;
-  status_ = "the ball does not cross strike_x after bouncing on the robot's half";
-  const physics::BallPredictor& predictor = world.predictor();
-  const double t0 = world.time();
-  predictor.Predict(world.ball(), t0, t0 + 3.0, 0.002, prediction_);
-  const auto bounce = predictor.Landing(prediction_, physics::TableHalf::kRobot);
-  const auto crossing = predictor.FirstCrossingX(prediction_, config_.strike_x);
-  if (!bounce || !crossing || crossing->t <= bounce->t) return;
-
-  StrikeTarget target;
-  target.landing = {config_.target_depth, initial.skill.y_desired};
-  target.face_tilt = config_.face_tilt;
-  const auto stroke = solver_.Solve(crossing->state, physics::TableHalf::kRobot, target);
-  status_ = "no racket speed lands the ball at the target depth";
-  if (!stroke) return;
-
-  const RacketGeometry& racket = world.robot_config().racket;
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = FaceFrameHandleUp(stroke->normal);
-  pose.translation() = crossing->state.p -
-                       (predictor.params().ball.radius + 0.5 * racket.thickness) * stroke->normal;
-  const robot::RobotKinematics& kinematics = world.kinematics();
+  HitRequest request;
+  request.strike_x = config_.strike_x;
+  request.target.landing = {config_.target_depth, initial.skill.y_desired};
+  request.target.face_tilt = config_.face_tilt;
   const auto n = static_cast<Eigen::Index>(ready_.size());
   const robot::JointVector seed = Eigen::Map<const robot::JointVector>(ready_.data(), n);
-  const robot::IkResult ik = kinematics.InverseKinematics(pose, seed, world.limits());
-  status_ = "the hitting pose is out of reach";
-  if (!ik.converged) return;
-  status_ = "the hitting pose collides";
-  if (world.Collides(ik.q)) return;
-  Eigen::Matrix<double, 6, 1> twist;
-  twist << stroke->racket_speed * stroke->normal, Eigen::Vector3d::Zero();
-  const robot::JointVector qd_hit =
-      kinematics.Jacobian(ik.q).completeOrthogonalDecomposition().solve(twist);
+  HitPlan hit;
+  const double t0 = world.time();
+  const HitPlanStatus status = planner_.Plan(world.ball(), t0, request, seed, hit);
+  status_ = ToString(status);
+  if (status != HitPlanStatus::kPlanned) return;
 
-  t_hit_ = crossing->t;
+  t_hit_ = hit.t_hit;
   const double t_swing = std::max(t0, t_hit_ - config_.swing_time);
   swing_.resize(ready_.size());
   follow_.resize(ready_.size());
   for (std::size_t j = 0; j < ready_.size(); ++j) {
     const auto i = static_cast<Eigen::Index>(j);
-    const double rest = ik.q(i) + 0.5 * qd_hit(i) * config_.follow_time;
-    swing_[j] = MakeQuintic(t_swing, t_hit_ - t_swing, ready_[j], 0.0, ik.q(i), qd_hit(i));
-    follow_[j] = MakeQuintic(t_hit_, config_.follow_time, ik.q(i), qd_hit(i), rest, 0.0);
+    const double rest = hit.q(i) + 0.5 * hit.qd(i) * config_.follow_time;
+    swing_[j] = MakeQuintic(t_swing, t_hit_ - t_swing, ready_[j], 0.0, hit.q(i), hit.qd(i));
+    follow_[j] = MakeQuintic(t_hit_, config_.follow_time, hit.q(i), hit.qd(i), rest, 0.0);
   }
   planned_ = true;
-  status_ = "planned";
 }
 
 void ScriptedStriker::Command(double t, std::span<robot::JointCommand> out) {

@@ -55,6 +55,24 @@ TEST(SimCli, RunRecordsEpisodesThatStatsReadsBack) {
   EXPECT_EQ(ReadText(log), first);
 }
 
+// The model-based striker plays through the sensors and the step planner, repeatably, and says
+// how its hit plans and step plans went.
+TEST(SimCli, TheStrikerPlaysThroughTheSensorsAndTheStepPlanner) {
+  const auto log = TestDir() / "striker.mcap";
+  const std::string args = Datasets() + "sim run --shots 6 --robot striker --seed 3 --out ";
+  const ToolResult run = RunTool(args + log.string());
+  ASSERT_EQ(run.status, 0) << run.err;
+  EXPECT_THAT(run.out, ::testing::HasSubstr("6 episodes, robot striker, seed 3"));
+  EXPECT_THAT(run.out, ::testing::HasSubstr("policy steps:"));
+  EXPECT_THAT(run.out, ::testing::ContainsRegex("planned +[1-9]"));
+  EXPECT_THAT(run.out, ::testing::ContainsRegex("ok +[1-9]"));
+  EXPECT_THAT(run.out, ::testing::Not(::testing::HasSubstr("limit_violation")));
+  EXPECT_THAT(run.out, ::testing::Not(::testing::HasSubstr(" collision  ")));
+  const std::string first = ReadText(log);
+  ASSERT_EQ(RunTool(args + log.string()).status, 0);
+  EXPECT_EQ(ReadText(log), first);
+}
+
 TEST(SimCli, RunAndStatsRefuseBadArguments) {
   EXPECT_NE(RunTool(Datasets() + "sim run --shots 2").status, 0);  // no --out
   const ToolResult robot = RunTool(Datasets() + "sim run --shots 2 --robot dancing --out " +
@@ -68,6 +86,14 @@ TEST(SimCli, RunAndStatsRefuseBadArguments) {
                                   "--shots 1 --out " + (TestDir() / "y.mcap").string());
   EXPECT_EQ(urdf.status, 2);
   EXPECT_THAT(urdf.err, ::testing::HasSubstr("/nonexistent.urdf"));
+  // The policy step must be a whole number of command periods within the 32 ms horizon.
+  const ToolResult period = RunTool(Datasets() + "--set policy.period=0.0025 sim run --shots 1 " +
+                                    "--robot striker --out " + (TestDir() / "z.mcap").string());
+  EXPECT_EQ(period.status, 2);
+  EXPECT_THAT(period.err, ::testing::HasSubstr("policy.period"));
+  const ToolResult horizon = RunTool(Datasets() + "--set policy.period=0.05 config check");
+  EXPECT_EQ(horizon.status, 2);
+  EXPECT_THAT(horizon.err, ::testing::HasSubstr("policy.period"));
 }
 
 TEST(SimCli, MissingDatasetIsAConfigurationError) {

@@ -18,6 +18,7 @@ int RunBenchmarks(const std::string& suite, const std::vector<std::string>& benc
   if (suite == "control") args.push_back("--benchmark_filter=^BM_(Qp|Control)");
   if (suite == "perception") args.push_back("--benchmark_filter=^BM_Perception");
   if (suite == "spin") args.push_back("--benchmark_filter=^BM_Spin");
+  if (suite == "policy") args.push_back("--benchmark_filter=^BM_Policy");
   for (const std::string& arg : benchmark_args) {
     if (arg != "--") args.push_back(arg);  // the separator itself is ours, not Google Benchmark's
   }

@@ -125,15 +125,15 @@ int main(int argc, char** argv) {
 
   CLI::App* bench = cli.add_subcommand(
       "bench",
-      "Google Benchmark suites: physics, mcap, robot, sim, control, perception, spin, all");
+      "Google Benchmark suites: physics, mcap, robot, sim, control, perception, spin, policy, all");
   std::string suite;
   std::vector<std::string> bench_args;
   bench
       ->add_option("suite", suite,
-                   "physics | mcap | robot | sim | control | perception | spin | all")
+                   "physics | mcap | robot | sim | control | perception | spin | policy | all")
       ->required()
       ->check(CLI::IsMember(
-          {"physics", "mcap", "robot", "sim", "control", "perception", "spin", "all"}));
+          {"physics", "mcap", "robot", "sim", "control", "perception", "spin", "policy", "all"}));
   bench->add_option("benchmark_args", bench_args, "passed to Google Benchmark (after --)");
   bench->allow_extras();
 
@@ -153,8 +153,10 @@ int main(int argc, char** argv) {
   run->add_option("--shots", run_shots, "number of episodes")->check(CLI::Range(1, 10000000));
   CLI::Option* run_seed_option = run->add_option("--seed", run_seed, "seed (default: sim.seed)");
   run->add_option("--out", run_out, "MCAP log to write")->required();
-  run->add_option("--robot", run_robot, "hold: stay in the ready pose; scripted: swing")
-      ->check(CLI::IsMember({"hold", "scripted"}));
+  run->add_option("--robot", run_robot,
+                  "hold: stay in the ready pose; scripted: swing from the truth; striker: the "
+                  "model-based striker through the sensors and the step planner")
+      ->check(CLI::IsMember({"hold", "scripted", "striker"}));
   std::vector<std::string> run_render;
   run->add_option("--render", run_render,
                   "sensors to render and record: cameras (the mask datagrams, /camera/<id>/mask), "

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <map>
 #include <memory>
+#include <optional>
 #include <ostream>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "ace/app/sim_stats.hpp"
 #include "ace/core/random.hpp"
 #include "ace/physics/predictor.hpp"
+#include "ace/policy/striker_controller.hpp"
 #include "ace/sim/episode.hpp"
 #include "ace/sim/shots.hpp"
 
@@ -54,12 +56,26 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
                            config.world);
   const sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());
   std::unique_ptr<sim::RobotController> controller;
+  policy::StrikerController* striker = nullptr;  // the controller, when it is the striker
   if (robot == "scripted") {
     controller = std::make_unique<sim::ScriptedStriker>(simulator.world(), config.world.scripted);
+  } else if (robot == "striker") {
+    auto s = std::make_unique<policy::StrikerController>(
+        simulator.world(), config.physics, config.perception.pipeline.tracker,
+        config.sim.ball_position.noise_std, config.policy.striker,
+        static_cast<int>(sim::CommandPeriodsIn(
+            config.policy.period, config.joint_dynamics.command_period, "policy.period")));
+    striker = s.get();
+    controller = std::move(s);
   } else {
     controller = std::make_unique<sim::HoldController>(simulator.world());
   }
   app::SimLogWriter log(output, config.log, config.resolved_yaml);
+  // The striker hears the sensors before the log does.
+  std::optional<sim::ObserverPair> pair;
+  if (striker != nullptr) pair.emplace(*striker, log);
+  sim::EpisodeObserver& observer = striker != nullptr ? static_cast<sim::EpisodeObserver&>(*pair)
+                                                      : static_cast<sim::EpisodeObserver&>(log);
   const bool cameras = std::find(render.begin(), render.end(), "cameras") != render.end();
   if (cameras) {
     std::vector<perception::CameraModel> rig;
@@ -81,7 +97,8 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
   double reward = 0.0;
   const auto wall_start = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < count; ++i) {
-    const sim::EpisodeResult result = simulator.RunEpisode(sampler.Sample(rng), *controller, &log);
+    const sim::EpisodeResult result =
+        simulator.RunEpisode(sampler.Sample(rng), *controller, &observer);
     ++outcomes[sim::ToString(result.outcome)];
     ++ends[sim::ToString(result.end)];
     simulated += result.t_end - result.t_start;
@@ -105,6 +122,23 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
                 wall, wall > 0.0 ? simulated / wall : 0.0)
       << "\n log:              " << std::filesystem::absolute(output).string() << '\n';
   if (log.gcs_events() > 0) out << " GCS events:       " << log.gcs_events() << '\n';
+  if (striker != nullptr) {
+    const policy::StrikerControllerCounts& c = striker->counts();
+    out << "\n policy steps:     " << c.policy_steps << " (" << c.no_ball << " without a ball)\n";
+    out << " hit plans:\n";
+    for (int k = 0; k < sim::kHitPlanStatusCount; ++k) {
+      if (c.hit_plans[static_cast<std::size_t>(k)] == 0) continue;
+      out << Row(std::string("  ") + sim::ToString(static_cast<sim::HitPlanStatus>(k)),
+                 c.hit_plans[static_cast<std::size_t>(k)]);
+    }
+    out << " step plans:\n";
+    for (int k = 0; k < static_cast<int>(c.plans.size()); ++k) {
+      if (c.plans[static_cast<std::size_t>(k)] == 0) continue;
+      out << Row(std::string("  ") + control::ToString(static_cast<control::StepStatus>(k)),
+                 c.plans[static_cast<std::size_t>(k)]);
+    }
+    out << " reset commands:   " << c.reset_commands << '\n';
+  }
   return 0;
 }
 

@@ -15,6 +15,7 @@
 #include "ace/perception/ball_pipeline.hpp"
 #include "ace/perception/camera_placement.hpp"
 #include "ace/physics/params.hpp"
+#include "ace/policy/model_based_striker.hpp"
 #include "ace/robot/joint_dynamics.hpp"
 #include "ace/robot/joint_limits.hpp"
 #include "ace/sim/camera_masks.hpp"
@@ -52,6 +53,7 @@ struct AceConfig {
   perception::PerceptionConfig perception;  // the rig and the ball pipeline
   spin::GazeConfig gaze;                    // the gaze-control units
   spin::SpinConfig spin;                    // CMax windows and fusion
+  policy::PolicyConfig policy;              // the policy step and the model-based striker
   io::McapWriterOptions log;
   DemoConfig demo;
   DaemonConfig daemon;        // ace-controller

@@ -84,6 +84,7 @@ class BallTracker {
 
   // The spin the process model uses from now on (the spin estimate; zero until one is given).
   void SetSpin(const Eigen::Vector3d& w) { spin_ = w; }
+  const Eigen::Vector3d& spin() const { return spin_; }
 
   // The state predicted to time t >= the track's time (the track itself is not changed); false
   // without a track or if the flight ends before t.

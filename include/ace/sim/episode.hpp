@@ -17,6 +17,7 @@
 #include "ace/core/random.hpp"
 #include "ace/physics/predictor.hpp"
 #include "ace/robot/joint_dynamics.hpp"
+#include "ace/sim/hit_planner.hpp"
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
 #include "ace/sim/strike.hpp"
@@ -169,8 +170,7 @@ class ScriptedStriker : public RobotController {
 
   World& world_;
   ScriptedConfig config_;
-  StrikeSolver solver_;
-  physics::Trajectory prediction_;
+  HitPlanner planner_;
   std::vector<double> ready_;
   bool planned_ = false;
   const char* status_ = "no episode yet";
@@ -195,6 +195,42 @@ class EpisodeObserver {
   virtual void OnEpisodeEnd(const EpisodeResult& /*result*/) {}
   virtual void OnBallPosition(std::uint32_t /*episode*/, const BallPositionMeasurement& /*m*/) {}
   virtual void OnSpin(std::uint32_t /*episode*/, const SpinMeasurement& /*m*/) {}
+};
+
+// Hands everything to two observers, `first` before `second` (a controller that listens to the
+// sensors, and a recorder).
+class ObserverPair : public EpisodeObserver {
+ public:
+  ObserverPair(EpisodeObserver& first, EpisodeObserver& second) : a_(first), b_(second) {}
+  void OnEpisodeStart(std::uint32_t e, double t, const InitialState& initial) override {
+    a_.OnEpisodeStart(e, t, initial);
+    b_.OnEpisodeStart(e, t, initial);
+  }
+  void OnTruth(std::uint32_t e, double t, const physics::BallState& ball, bool in_flight,
+               const RobotState& robot) override {
+    a_.OnTruth(e, t, ball, in_flight, robot);
+    b_.OnTruth(e, t, ball, in_flight, robot);
+  }
+  void OnContact(std::uint32_t e, const physics::ContactEvent& contact) override {
+    a_.OnContact(e, contact);
+    b_.OnContact(e, contact);
+  }
+  void OnEpisodeEnd(const EpisodeResult& result) override {
+    a_.OnEpisodeEnd(result);
+    b_.OnEpisodeEnd(result);
+  }
+  void OnBallPosition(std::uint32_t e, const BallPositionMeasurement& m) override {
+    a_.OnBallPosition(e, m);
+    b_.OnBallPosition(e, m);
+  }
+  void OnSpin(std::uint32_t e, const SpinMeasurement& m) override {
+    a_.OnSpin(e, m);
+    b_.OnSpin(e, m);
+  }
+
+ private:
+  EpisodeObserver& a_;
+  EpisodeObserver& b_;
 };
 
 // Episodes one after the other on one clock: episode i starts on the command-period grid

@@ -40,12 +40,25 @@ class StrikeSolver {
   static constexpr double kTiltStep = 0.1745329251994330;  // 10 degrees
   static constexpr int kTiltSteps = 5;
   static constexpr double kSpeedTolerance = 1e-4;  // [m/s]
-  static constexpr double kHorizon = 2.0;          // predicted flight after the stroke [s]
+  // A stroke whose landing is further than this from the target depth is none [m].
+  static constexpr double kLandingCheck = 0.01;
+  static constexpr double kHorizon = 2.0;  // predicted flight after the stroke [s]
 
   // The stroke by `striker` (the half the ball is on) that lands `ball` at the target's depth
   // |x| on the other half, or nullopt when no racket speed at any of the tilts does.
   std::optional<Stroke> Solve(const physics::BallState& ball, physics::TableHalf striker,
                               const StrikeTarget& target);
+  // The same, starting from a stroke found for a nearby ball (the last policy step's): its tilt
+  // turned towards the target from this ball, the speed by regula falsi (Illinois) to
+  // kDepthTolerance in a bracket of kHintBracket either side of the hint's, walked (doubling,
+  // up to kHintExpansions times) towards the target depth if it does not hold it; otherwise
+  // Solve(). A fifth of the ball predictions; the stroke can differ from Solve()'s within the
+  // tolerances.
+  std::optional<Stroke> Solve(const physics::BallState& ball, physics::TableHalf striker,
+                              const StrikeTarget& target, const Stroke& hint);
+  static constexpr double kHintBracket = 0.25;  // [m/s] either side
+  static constexpr int kHintExpansions = 4;
+  static constexpr double kDepthTolerance = 1e-4;  // [m]
 
  private:
   std::optional<Stroke> SolveAtTilt(const physics::BallState& ball, physics::TableHalf striker,
@@ -58,7 +71,6 @@ class StrikeSolver {
 
   const physics::BallPredictor& predictor_;
   physics::RacketContactModel& racket_model_;
-  physics::Trajectory scratch_;
 };
 
 }  // namespace ace::sim

@@ -102,6 +102,7 @@ class World {
 
   const physics::BallPredictor& predictor() const { return predictor_; }
   const robot::RobotKinematics& kinematics() const { return kinematics_; }
+  const robot::CollisionModel& collision() const { return collision_; }
   const robot::JointLimits& limits() const { return limits_; }
   const robot::JointDynamicsConfig& dynamics() const { return dynamics_config_; }
   const WorldRobotConfig& robot_config() const { return robot_config_; }

@@ -1,0 +1,94 @@
+#include "ace/sim/hit_planner.hpp"
+
+#include <Eigen/QR>
+
+namespace ace::sim {
+
+const char* ToString(HitPlanStatus status) {
+  switch (status) {
+    case HitPlanStatus::kPlanned:
+      return "planned";
+    case HitPlanStatus::kNoCrossing:
+      return "the ball does not cross strike_x after bouncing on the robot's half";
+    case HitPlanStatus::kNoStroke:
+      return "no racket speed lands the ball at the target depth";
+    case HitPlanStatus::kOutOfReach:
+      return "the hitting pose is out of reach";
+    case HitPlanStatus::kCollides:
+      return "the hitting pose collides";
+    case HitPlanStatus::kTooFast:
+      return "the stroke needs a joint faster than max_velocity_fraction of its limit";
+  }
+  return "?";
+}
+
+HitPlanner::HitPlanner(const physics::BallPredictor& predictor,
+                       physics::RacketContactModel& racket_model,
+                       const robot::RobotKinematics& kinematics, const robot::JointLimits& limits,
+                       const robot::CollisionModel& collision, double collision_margin,
+                       const RacketGeometry& racket)
+    : predictor_(predictor),
+      solver_(predictor, racket_model),
+      kinematics_(kinematics),
+      limits_(limits),
+      collision_(collision),
+      collision_margin_(collision_margin),
+      racket_(racket) {}
+
+HitPlanner::HitPlanner(World& world)
+    : HitPlanner(world.predictor(), world.racket_model(), world.kinematics(), world.limits(),
+                 world.collision(), world.robot_config().collision_margin,
+                 world.robot_config().racket) {}
+
+HitPlanStatus HitPlanner::Plan(const physics::BallState& ball, double t, const HitRequest& request,
+                               const robot::JointVector& seed, HitPlan& out, const Stroke* hint) {
+  last_stroke_.reset();
+  predictor_.Predict(ball, t, t + request.horizon, 0.002, prediction_);
+  const auto crossing = predictor_.FirstCrossingX(prediction_, request.strike_x);
+  if (!crossing) return HitPlanStatus::kNoCrossing;
+  double t_bounce = request.bounced_at;
+  if (std::isnan(t_bounce)) {
+    const auto bounce = predictor_.Landing(prediction_, physics::TableHalf::kRobot);
+    if (!bounce || crossing->t <= bounce->t) return HitPlanStatus::kNoCrossing;
+    t_bounce = bounce->t;
+  }
+
+  const auto stroke =
+      hint != nullptr
+          ? solver_.Solve(crossing->state, physics::TableHalf::kRobot, request.target, *hint)
+          : solver_.Solve(crossing->state, physics::TableHalf::kRobot, request.target);
+  if (!stroke) return HitPlanStatus::kNoStroke;
+  last_stroke_ = stroke;
+
+  // The face centre r + thickness/2 behind the ball's centre along the normal, handle up.
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = FaceFrameHandleUp(stroke->normal);
+  pose.translation() = crossing->state.p -
+                       (predictor_.params().ball.radius + 0.5 * racket_.thickness) * stroke->normal;
+  const robot::IkResult ik = kinematics_.InverseKinematics(pose, seed, limits_);
+  if (!ik.converged) return HitPlanStatus::kOutOfReach;
+  if (collision_.InCollision(ik.q, collision_margin_)) return HitPlanStatus::kCollides;
+  // The racket's velocity: the stroke's speed along the normal, no rotation, by the pseudo-
+  // inverse that minimises sum (qd_j / v_max_j)^2. The plain minimum norm mixes metres and
+  // radians and loads the rails: it asked rail_x for up to 2.7 times its limit.
+  Eigen::Matrix<double, 6, 1> twist;
+  twist << stroke->racket_speed * stroke->normal, Eigen::Vector3d::Zero();
+  const auto n = static_cast<Eigen::Index>(limits_.size());
+  Eigen::VectorXd scale(n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    scale(j) = limits_.joints[static_cast<std::size_t>(j)].velocity;
+  const robot::RacketJacobian scaled = kinematics_.Jacobian(ik.q) * scale.asDiagonal();
+  const Eigen::VectorXd fraction = scaled.completeOrthogonalDecomposition().solve(twist);
+  if (fraction.cwiseAbs().maxCoeff() > request.max_velocity_fraction)
+    return HitPlanStatus::kTooFast;
+  out.qd = scale.cwiseProduct(fraction);
+  out.q = ik.q;
+  out.t_hit = crossing->t;
+  out.t_bounce = t_bounce;
+  out.ball = crossing->state;
+  out.stroke = *stroke;
+  out.racket = pose;
+  return HitPlanStatus::kPlanned;
+}
+
+}  // namespace ace::sim

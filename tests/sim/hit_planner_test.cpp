@@ -1,0 +1,143 @@
+// The hit planner (the scripted robot's and the striker's) and the stroke search it uses: a
+// hinted search lands where the full one does, the joints' velocities are checked and weighed
+// by their limits, and a ball past its bounce is planned for when the caller says so.
+#include "ace/sim/hit_planner.hpp"
+
+#include <cmath>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "sim_test_config.hpp"
+
+namespace ace::test {
+namespace {
+
+struct HitFixture {
+  SimTestConfig c = LoadSimTestConfig();
+  sim::Simulator simulator{c.physics, c.dynamics, c.limits, c.sensors, c.sim};
+  sim::World& world = simulator.world();
+  sim::HitPlanner planner{world};
+  const std::vector<double>& ready = world.robot_config().ready;
+  robot::JointVector seed =
+      Eigen::Map<const robot::JointVector>(ready.data(), static_cast<Eigen::Index>(ready.size()));
+
+  std::vector<sim::InitialState> Shots(std::size_t n, std::uint64_t seed_value) const {
+    const sim::InitialStateSampler sampler(c.shots, world.predictor());
+    core::Rng rng = core::Rng(seed_value).Fork(sim::kShotSamplingStream);
+    std::vector<sim::InitialState> out;
+    for (std::size_t i = 0; i < n; ++i)
+      out.push_back(sampler.Sample(rng));
+    return out;
+  }
+  // |x| of the first contact after the stroke, NaN when it is not the far half's table.
+  double LandingDepth(const sim::Stroke& stroke) const {
+    physics::BallState state = stroke.after;
+    double t = 0.0;
+    std::optional<physics::ContactEvent> contact;
+    world.predictor().AdvanceToContact(state, t, 2.0, contact);
+    if (!contact || contact->surface != physics::ContactSurface::kTable || contact->p.x() < 0.0)
+      return std::nan("");
+    return contact->p.x();
+  }
+};
+
+TEST(StrikeSolver, AHintedSearchLandsAtTheTargetDepthAsTheFullSearchDoes) {
+  HitFixture f;
+  sim::StrikeSolver solver(f.world.predictor(), f.world.racket_model());
+  sim::StrikeTarget target;
+  target.landing = {0.9, 0.2};
+  target.face_tilt = 0.17;
+  int solved = 0;
+  for (const sim::InitialState& initial : f.Shots(30, 5)) {
+    physics::Trajectory flight;
+    f.world.predictor().Predict(initial.shot.State(), 0.0, 2.0, 0.002, flight);
+    const auto crossing = f.world.predictor().FirstCrossingX(flight, -1.5);
+    if (!crossing) continue;
+    const auto full = solver.Solve(crossing->state, physics::TableHalf::kRobot, target);
+    if (!full) continue;
+    ++solved;
+    EXPECT_NEAR(f.LandingDepth(*full), 0.9, 1e-3);
+    // The next step's estimate: 1 cm and 5 cm/s off. Near hints and one 4 m/s off all land.
+    physics::BallState next = crossing->state;
+    next.p += Eigen::Vector3d(0.01, -0.01, 0.005);
+    next.v += Eigen::Vector3d(0.05, 0.0, -0.05);
+    for (const double off : {0.0, 0.1, -4.0}) {
+      sim::Stroke hint = *full;
+      hint.racket_speed += off;
+      const auto hinted = solver.Solve(next, physics::TableHalf::kRobot, target, hint);
+      ASSERT_TRUE(hinted.has_value()) << off;
+      EXPECT_NEAR(f.LandingDepth(*hinted), 0.9, 1e-3) << off;
+    }
+  }
+  EXPECT_GE(solved, 10);
+}
+
+TEST(HitPlanner, WeighsTheJointsByTheirVelocityLimitsAndRefusesTooFastStrokes) {
+  HitFixture f;
+  sim::HitRequest request;
+  request.target.landing = {0.9, 0.0};
+  request.target.face_tilt = 0.17;
+  int planned = 0;
+  int too_fast = 0;
+  for (const sim::InitialState& initial : f.Shots(30, 3)) {
+    sim::HitPlan plan;
+    request.max_velocity_fraction = std::numeric_limits<double>::infinity();
+    if (f.planner.Plan(initial.shot.State(), 0.0, request, f.seed, plan) !=
+        sim::HitPlanStatus::kPlanned) {
+      continue;
+    }
+    ++planned;
+    // The plan's joint velocities give the racket the stroke's velocity.
+    const robot::Twist twist = f.world.kinematics().RacketTwist(plan.q, plan.qd);
+    EXPECT_LT((twist.linear - plan.stroke.racket_speed * plan.stroke.normal).norm(), 1e-6);
+    EXPECT_LT(twist.angular.norm(), 1e-6);
+    double fraction = 0.0;
+    for (std::size_t j = 0; j < f.c.limits.size(); ++j) {
+      fraction = std::max(fraction, std::abs(plan.qd(static_cast<Eigen::Index>(j))) /
+                                        f.c.limits.joints[j].velocity);
+    }
+    request.max_velocity_fraction = 0.999 * fraction;
+    sim::HitPlan refused = plan;
+    refused.t_hit = -1.0;
+    EXPECT_EQ(f.planner.Plan(initial.shot.State(), 0.0, request, f.seed, refused),
+              sim::HitPlanStatus::kTooFast);
+    EXPECT_EQ(refused.t_hit, -1.0);  // unchanged
+    ASSERT_TRUE(f.planner.last_stroke().has_value());
+    too_fast += fraction > 0.8;
+  }
+  EXPECT_GE(planned, 10);
+  EXPECT_LT(too_fast, planned);
+}
+
+TEST(HitPlanner, PlansForABallPastItsBounceWhenTold) {
+  HitFixture f;
+  sim::HitRequest request;
+  request.target.landing = {0.9, 0.0};
+  int checked = 0;
+  for (const sim::InitialState& initial : f.Shots(30, 3)) {
+    sim::HitPlan before;
+    if (f.planner.Plan(initial.shot.State(), 0.0, request, f.seed, before) !=
+        sim::HitPlanStatus::kPlanned) {
+      continue;
+    }
+    // The ball 10 ms after its bounce.
+    physics::Trajectory flight;
+    f.world.predictor().Predict(initial.shot.State(), 0.0, 2.0, 0.001, flight);
+    const double t = before.t_bounce + 0.01;
+    const auto after = f.world.predictor().StateAt(flight, t);
+    ASSERT_TRUE(after.has_value());
+    sim::HitPlan plan;
+    EXPECT_EQ(f.planner.Plan(*after, t, request, before.q, plan), sim::HitPlanStatus::kNoCrossing);
+    request.bounced_at = before.t_bounce;
+    ASSERT_EQ(f.planner.Plan(*after, t, request, before.q, plan), sim::HitPlanStatus::kPlanned);
+    request.bounced_at = std::numeric_limits<double>::quiet_NaN();
+    EXPECT_NEAR(plan.t_hit, before.t_hit, 2e-3);
+    EXPECT_LT((plan.racket.translation() - before.racket.translation()).norm(), 2e-3);
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);
+}
+
+}  // namespace
+}  // namespace ace::test
