@@ -3,6 +3,8 @@
 #include "ace/sim/episode.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace ace::policy {
@@ -44,30 +46,6 @@ const char* ToString(StrikerPhase phase) {
   return "?";
 }
 
-Quintic Quintic::Between(double q0, double v0, double a0, double q1, double v1, double a1,
-                         double duration) {
-  // c0..c2 from the start; c3..c5 from the end's three conditions (the classic closed form).
-  const double T = duration;
-  const double T2 = T * T;
-  const double h = q1 - q0;
-  Quintic p;
-  p.duration = T;
-  p.c[0] = q0;
-  p.c[1] = v0;
-  p.c[2] = 0.5 * a0;
-  p.c[3] = (20.0 * h - (8.0 * v1 + 12.0 * v0) * T - (3.0 * a0 - a1) * T2) / (2.0 * T2 * T);
-  p.c[4] = (-30.0 * h + (14.0 * v1 + 16.0 * v0) * T + (3.0 * a0 - 2.0 * a1) * T2) / (2.0 * T2 * T2);
-  p.c[5] = (12.0 * h - 6.0 * (v1 + v0) * T + (a1 - a0) * T2) / (2.0 * T2 * T2 * T);
-  return p;
-}
-
-void Quintic::At(double s, double& q, double& qd, double& qdd) const {
-  s = std::clamp(s, 0.0, duration);
-  q = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))));
-  qd = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * 5.0 * c[5])));
-  qdd = 2.0 * c[2] + s * (6.0 * c[3] + s * (12.0 * c[4] + s * 20.0 * c[5]));
-}
-
 ModelBasedStriker::ModelBasedStriker(sim::HitPlanner& hits, const control::StepPlanner& planner,
                                      std::span<const double> ready, const StrikerConfig& config)
     : hits_(hits),
@@ -79,39 +57,57 @@ ModelBasedStriker::ModelBasedStriker(sim::HitPlanner& hits, const control::StepP
       seed_(Eigen::Map<const robot::JointVector>(ready.data(),
                                                  static_cast<Eigen::Index>(ready.size()))) {}
 
-sim::HitPlanStatus ModelBasedStriker::Observe(double t, const physics::BallState& ball,
-                                              double y_desired) {
+void ModelBasedStriker::Reset() {
+  has_hit_ = false;
+  stroke_hint_.reset();
+  scan_ = {};
+  bounce_t_ = std::numeric_limits<double>::quiet_NaN();
+  seed_ =
+      Eigen::Map<const robot::JointVector>(ready_.data(), static_cast<Eigen::Index>(ready_.size()));
+}
+
+std::optional<sim::HitPlanStatus> ModelBasedStriker::Observe(double t,
+                                                             const physics::BallState& ball,
+                                                             double y_desired) {
   if (has_hit_ && t >= hit_.t_hit) {
     // The hit is due or past (the ball is struck or gone by): its follow-through runs out
     // before the next ball is planned for.
-    if (t < hit_.t_hit + config_.follow_time) return sim::HitPlanStatus::kPlanned;
+    if (t < hit_.t_hit + config_.follow_time) return std::nullopt;
     has_hit_ = false;
   }
-  if (ball.v.x() >= 0.0) return sim::HitPlanStatus::kNoCrossing;
+  if (ball.v.x() >= 0.0) {
+    // Flying away: the next ball towards the robot is another one, searched afresh.
+    stroke_hint_.reset();
+    scan_ = {};
+    bounce_t_ = std::numeric_limits<double>::quiet_NaN();
+    return std::nullopt;
+  }
   sim::HitRequest request;
   request.strike_x = config_.strike_x;
   request.target.landing = {config_.target_depth, y_desired};
   request.target.face_tilt = config_.face_tilt;
   request.max_velocity_fraction = config_.max_velocity_fraction;
-  // Once the planned bounce is past, the prediction starts after it.
-  if (has_hit_ && t >= hit_.t_bounce) request.bounced_at = hit_.t_bounce;
-  // From the last plan's joints: the hitting pose moves little from step to step.
   // The crossing comes within a flight across the table: no need to look further.
   request.horizon = kPredictionHorizon;
+  request.quick_search = true;
+  // Once the predicted bounce is past, the prediction starts after it.
+  if (t >= bounce_t_) request.bounced_at = bounce_t_;
+  // From the last plan's joints: the hitting pose moves little from step to step.
   const sim::HitPlanStatus status =
-      hits_.Plan(ball, t, request, seed_, hit_, stroke_hint_ ? &*stroke_hint_ : nullptr);
-  // The next step's search starts from this step's stroke, whether or not the pose worked.
+      hits_.Plan(ball, t, request, seed_, hit_, stroke_hint_ ? &*stroke_hint_ : nullptr, &scan_);
+  // The next step's search starts from this step's stroke whether or not the pose worked, and
+  // the bounce is remembered whether or not there was a stroke.
   stroke_hint_ = hits_.last_stroke();
-  if (status != sim::HitPlanStatus::kPlanned) {
-    // Keep a plan that is under way rather than drop the swing on one bad estimate.
-    return status;
-  }
+  if (!std::isnan(hits_.last_bounce())) bounce_t_ = hits_.last_bounce();
+  // Keep a plan that is under way rather than drop the swing on one bad estimate.
+  if (status != sim::HitPlanStatus::kPlanned) return status;
   has_hit_ = true;
   seed_ = hit_.q;
   for (std::size_t j = 0; j < ready_.size(); ++j) {
     const auto i = static_cast<Eigen::Index>(j);
     const double rest = hit_.q(i) + 0.5 * hit_.qd(i) * config_.follow_time;
-    follow_[j] = Quintic::Between(hit_.q(i), hit_.qd(i), 0.0, rest, 0.0, 0.0, config_.follow_time);
+    follow_[j] =
+        sim::Quintic::Between(hit_.q(i), hit_.qd(i), 0.0, rest, 0.0, 0.0, config_.follow_time);
   }
   return status;
 }
@@ -138,15 +134,10 @@ void ModelBasedStriker::Reference(std::size_t j, double t, double te,
     return;
   }
   if (t_hit - t > config_.swing_time) return;  // waiting at the ready pose
-  // From where the joint is now to the hitting state, re-planned every step.
-  constexpr double kShortest = 1e-3;  // [s]
-  if (t_hit - t < kShortest) {
-    q = hit_.q(i);
-    qd = hit_.qd(i);
-    return;
-  }
-  const Quintic swing =
-      Quintic::Between(start.q, start.qd, start.qdd, hit_.q(i), hit_.qd(i), 0.0, t_hit - t);
+  // From where the joint is now to the hitting state (te < t_hit, so more than a horizon
+  // away), re-planned every step.
+  const sim::Quintic swing =
+      sim::Quintic::Between(start.q, start.qd, start.qdd, hit_.q(i), hit_.qd(i), 0.0, t_hit - t);
   swing.At(te - t, q, qd, qdd);
 }
 

@@ -150,47 +150,13 @@ void HoldController::Command(double, std::span<robot::JointCommand> out) {
 ScriptedStriker::ScriptedStriker(World& world, const ScriptedConfig& config)
     : world_(world), config_(config), planner_(world), ready_(ReadyPose(world)) {}
 
-ScriptedStriker::Quintic ScriptedStriker::MakeQuintic(double t0, double duration, double q0,
-                                                      double v0, double q1, double v1) {
-  // Rest-to-state with zero accelerations at both ends.
-  const double T = duration;
-  const double d = q1 - q0 - v0 * T;
-  const double e = v1 - v0;
-  Quintic p;
-  p.t0 = t0;
-  p.duration = T;
-  p.c[0] = q0;
-  p.c[1] = v0;
-  p.c[2] = 0.0;
-  p.c[3] = (10.0 * d - 4.0 * e * T) / (T * T * T);
-  p.c[4] = (-15.0 * d + 7.0 * e * T) / (T * T * T * T);
-  p.c[5] = (6.0 * d - 3.0 * e * T) / (T * T * T * T * T);
-  return p;
-}
-
 void ScriptedStriker::Reference(std::size_t j, double t, double& q, double& qd, double& qdd) const {
-  const Quintic* p = nullptr;
-  if (t <= swing_[j].t0) {
-    q = swing_[j].c[0];
-    qd = qdd = 0.0;
-    return;
-  }
-  if (t < follow_[j].t0) {
-    p = &swing_[j];
-  } else if (t < follow_[j].t0 + follow_[j].duration) {
-    p = &follow_[j];
+  // Quintic::At holds the ends: the ready pose before the swing, rest after the follow-through.
+  if (t < t_hit_) {
+    swing_[j].At(t - t_swing_, q, qd, qdd);
   } else {
-    const Quintic& f = follow_[j];
-    const double T = f.duration;
-    q = f.c[0] + T * (f.c[1] + T * (f.c[2] + T * (f.c[3] + T * (f.c[4] + T * f.c[5]))));
-    qd = qdd = 0.0;
-    return;
+    follow_[j].At(t - t_hit_, q, qd, qdd);
   }
-  const double s = t - p->t0;
-  const double* c = p->c;
-  q = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))));
-  qd = c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * 5.0 * c[5])));
-  qdd = 2.0 * c[2] + s * (6.0 * c[3] + s * (12.0 * c[4] + s * 20.0 * c[5]));
 }
 
 void ScriptedStriker::BeginEpisode(const World& world, const InitialState& initial) {
@@ -208,14 +174,14 @@ void ScriptedStriker::BeginEpisode(const World& world, const InitialState& initi
   if (status != HitPlanStatus::kPlanned) return;
 
   t_hit_ = hit.t_hit;
-  const double t_swing = std::max(t0, t_hit_ - config_.swing_time);
+  t_swing_ = std::max(t0, t_hit_ - config_.swing_time);
   swing_.resize(ready_.size());
   follow_.resize(ready_.size());
   for (std::size_t j = 0; j < ready_.size(); ++j) {
     const auto i = static_cast<Eigen::Index>(j);
     const double rest = hit.q(i) + 0.5 * hit.qd(i) * config_.follow_time;
-    swing_[j] = MakeQuintic(t_swing, t_hit_ - t_swing, ready_[j], 0.0, hit.q(i), hit.qd(i));
-    follow_[j] = MakeQuintic(t_hit_, config_.follow_time, hit.q(i), hit.qd(i), rest, 0.0);
+    swing_[j] = Quintic::Between(ready_[j], 0.0, 0.0, hit.q(i), hit.qd(i), 0.0, t_hit_ - t_swing_);
+    follow_[j] = Quintic::Between(hit.q(i), hit.qd(i), 0.0, rest, 0.0, 0.0, config_.follow_time);
   }
   planned_ = true;
 }
@@ -230,14 +196,11 @@ void ScriptedStriker::Command(double t, std::span<robot::JointCommand> out) {
   const double period = dynamics.command_period;
   for (std::size_t j = 0; j < out.size(); ++j) {
     const robot::JointDynamicsParams& joint = dynamics.joints[j];
-    // The command takes effect `delay` later and holds for a period: aim at the middle of it,
-    // and add the lag of the second-order model (qdd = w^2 (q_cmd - q) + 2 z w (qd_cmd - qd)).
     double q = 0.0;
     double qd = 0.0;
     double qdd = 0.0;
-    Reference(j, t + joint.delay + 0.5 * period, q, qd, qdd);
-    const double omega = joint.natural_frequency;
-    out[j] = {q + qdd / (omega * omega), qd};
+    Reference(j, t + robot::FollowingLead(joint, period), q, qd, qdd);
+    out[j] = robot::FollowingCommand(joint, q, qd, qdd);
   }
 }
 

@@ -1,5 +1,8 @@
 #include "ace/sim/hit_planner.hpp"
 
+#include <cmath>
+#include <limits>
+
 #include <Eigen/QR>
 
 namespace ace::sim {
@@ -41,22 +44,25 @@ HitPlanner::HitPlanner(World& world)
                  world.robot_config().racket) {}
 
 HitPlanStatus HitPlanner::Plan(const physics::BallState& ball, double t, const HitRequest& request,
-                               const robot::JointVector& seed, HitPlan& out, const Stroke* hint) {
+                               const robot::JointVector& seed, HitPlan& out, const Stroke* hint,
+                               StrikeSolver::TiltScan* scan) {
   last_stroke_.reset();
+  last_bounce_ = std::numeric_limits<double>::quiet_NaN();
   predictor_.Predict(ball, t, t + request.horizon, 0.002, prediction_);
-  const auto crossing = predictor_.FirstCrossingX(prediction_, request.strike_x);
-  if (!crossing) return HitPlanStatus::kNoCrossing;
   double t_bounce = request.bounced_at;
   if (std::isnan(t_bounce)) {
     const auto bounce = predictor_.Landing(prediction_, physics::TableHalf::kRobot);
-    if (!bounce || crossing->t <= bounce->t) return HitPlanStatus::kNoCrossing;
-    t_bounce = bounce->t;
+    if (!bounce) return HitPlanStatus::kNoCrossing;
+    t_bounce = last_bounce_ = bounce->t;
   }
+  const auto crossing = predictor_.FirstCrossingX(prediction_, request.strike_x);
+  if (!crossing || crossing->t <= t_bounce) return HitPlanStatus::kNoCrossing;
 
+  const physics::BallState& at = crossing->state;
   const auto stroke =
-      hint != nullptr
-          ? solver_.Solve(crossing->state, physics::TableHalf::kRobot, request.target, *hint)
-          : solver_.Solve(crossing->state, physics::TableHalf::kRobot, request.target);
+      request.quick_search
+          ? solver_.SolveQuickly(at, physics::TableHalf::kRobot, request.target, hint, scan)
+          : solver_.Solve(at, physics::TableHalf::kRobot, request.target);
   if (!stroke) return HitPlanStatus::kNoStroke;
   last_stroke_ = stroke;
 

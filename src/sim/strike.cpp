@@ -40,19 +40,19 @@ double StrikeSolver::LandingError(const BallState& ball, TableHalf striker,
   const physics::ContactOutcome hit = racket_model_.Apply(ball.v, ball.w, racket);
   const BallState out{ball.p, hit.v, hit.w};
   if (after != nullptr) *after = out;
-  if (predictor_.CheckStart(out)) return 1.0;
+  if (predictor_.CheckStart(out)) return kLong;
   // The stroke's first contact decides: the far half's table (at some depth), the own half or
   // the net (short), the floor or nothing (long). The flight after it does not matter.
   BallState state = out;
   double t = 0.0;
   std::optional<physics::ContactEvent> contact;
   predictor_.AdvanceToContact(state, t, kHorizon, contact);
-  if (!contact) return 1.0;
+  if (!contact) return kLong;
   const physics::ContactEvent& first = *contact;
-  if (first.surface == physics::ContactSurface::kNet) return -1.0;
-  if (first.surface != physics::ContactSurface::kTable) return 1.0;
+  if (first.surface == physics::ContactSurface::kNet) return kShort;
+  if (first.surface != physics::ContactSurface::kTable) return kLong;
   const bool far_half = (first.p.x() > 0.0) == (striker == TableHalf::kRobot);
-  return far_half ? std::abs(first.p.x()) - depth : -1.0;
+  return far_half ? std::abs(first.p.x()) - depth : kShort;
 }
 
 std::optional<Stroke> StrikeSolver::Solve(const BallState& ball, TableHalf striker,
@@ -65,8 +65,34 @@ std::optional<Stroke> StrikeSolver::Solve(const BallState& ball, TableHalf strik
   return std::nullopt;
 }
 
-std::optional<Stroke> StrikeSolver::Solve(const BallState& ball, TableHalf striker,
-                                          const StrikeTarget& target, const Stroke& hint) {
+std::optional<Stroke> StrikeSolver::SolveQuickly(const BallState& ball, TableHalf striker,
+                                                 const StrikeTarget& target, const Stroke* hint,
+                                                 TiltScan* scan) {
+  used_hint_ = false;
+  if (hint != nullptr) {
+    if (auto stroke = SolveNear(ball, striker, target, *hint)) {
+      used_hint_ = true;
+      if (scan != nullptr) scan->next = 0;
+      return stroke;
+    }
+  }
+  constexpr int kTilts = 2 * kTiltSteps + 1;
+  int k = scan != nullptr ? scan->next : 0;
+  const int budget = scan != nullptr ? scan->per_call : kTilts;
+  for (int tried = 0; tried < budget && k < kTilts; ++tried, ++k) {
+    const double change = (k % 2 == 1 ? 1.0 : -1.0) * ((k + 1) / 2) * kTiltStep;
+    if (auto stroke = SolveAtTilt(ball, striker, target, target.face_tilt + change, true)) {
+      if (scan != nullptr) scan->next = 0;
+      return stroke;
+    }
+  }
+  // Where the next call goes on; after the last tilt, from the first again.
+  if (scan != nullptr) scan->next = k < kTilts ? k : 0;
+  return std::nullopt;
+}
+
+std::optional<Stroke> StrikeSolver::SolveNear(const BallState& ball, TableHalf striker,
+                                              const StrikeTarget& target, const Stroke& hint) {
   // The hint's tilt, turned towards the target from where this ball is.
   const Eigen::Vector3d normal =
       FaceNormal(ball, target, std::asin(std::clamp(hint.normal.z(), -1.0, 1.0)));
@@ -93,45 +119,56 @@ std::optional<Stroke> StrikeSolver::Solve(const BallState& ball, TableHalf strik
       break;
     }
   }
-  if (!(f_lo < 0.0 && f_hi > 0.0)) return Solve(ball, striker, target);
-  double speed = 0.5 * (lo + hi);
+  if (!(f_lo < 0.0 && f_hi > 0.0)) return std::nullopt;
+  return Close(ball, striker, normal, depth, lo, hi, f_lo, f_hi);
+}
+
+std::optional<Stroke> StrikeSolver::Close(const BallState& ball, TableHalf striker,
+                                          const Eigen::Vector3d& normal, double depth, double lo,
+                                          double hi, double f_lo, double f_hi) {
+  Stroke stroke;
+  stroke.normal = normal;
+  double f = 1.0;
   int side = 0;  // which end stayed last time (Illinois: halve its value when it stays again)
-  for (int i = 0; i < 30; ++i) {
-    speed = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
-    const double f = LandingError(ball, striker, normal, speed, depth, nullptr);
+  for (int i = 0; i < 40; ++i) {
+    // Regula falsi between two landings; bisection while an end did not land (its error is a
+    // marker, not a distance, and the error may jump between them).
+    const bool landings = std::abs(f_lo) < kLandingBound && std::abs(f_hi) < kLandingBound;
+    stroke.racket_speed = landings ? (lo * f_hi - hi * f_lo) / (f_hi - f_lo) : 0.5 * (lo + hi);
+    f = LandingError(ball, striker, normal, stroke.racket_speed, depth, &stroke.after);
     if (std::abs(f) < kDepthTolerance || hi - lo < kSpeedTolerance) break;
+    // Still no landing at either end this close: a jump (the net's edge), not a stroke.
+    if (hi - lo < kJumpWidth && std::abs(f) >= kLandingBound) break;
     if (f < 0.0) {
-      lo = speed;
+      lo = stroke.racket_speed;
       f_lo = f;
       if (side == -1) f_hi *= 0.5;
       side = -1;
     } else {
-      hi = speed;
+      hi = stroke.racket_speed;
       f_hi = f;
       if (side == 1) f_lo *= 0.5;
       side = 1;
     }
   }
-  Stroke stroke;
-  stroke.normal = normal;
-  stroke.racket_speed = speed;
-  // A bracket around a jump (the net's edge, say) closes without a landing there.
-  if (std::abs(LandingError(ball, striker, normal, speed, depth, &stroke.after)) > kLandingCheck) {
-    return Solve(ball, striker, target);
-  }
+  // A bracket around a jump (the net's edge, the floor beyond a ball that clips the table's
+  // end) closes without a landing there.
+  if (std::abs(f) > kLandingCheck) return std::nullopt;
   return stroke;
 }
 
 std::optional<Stroke> StrikeSolver::SolveAtTilt(const BallState& ball, TableHalf striker,
-                                                const StrikeTarget& target, double tilt) {
+                                                const StrikeTarget& target, double tilt,
+                                                bool regula_falsi) {
   const Eigen::Vector3d normal = FaceNormal(ball, target, tilt);
   const double depth = std::abs(target.landing.x());
   double lo = kMinSpeed;
   double hi = kMaxSpeed;
-  if (LandingError(ball, striker, normal, lo, depth, nullptr) > 0.0 ||
-      LandingError(ball, striker, normal, hi, depth, nullptr) < 0.0) {
-    return std::nullopt;
-  }
+  const double f_lo = LandingError(ball, striker, normal, lo, depth, nullptr);
+  if (f_lo > 0.0) return std::nullopt;
+  const double f_hi = LandingError(ball, striker, normal, hi, depth, nullptr);
+  if (f_hi < 0.0) return std::nullopt;
+  if (regula_falsi) return Close(ball, striker, normal, depth, lo, hi, f_lo, f_hi);
   for (int i = 0; i < 50 && hi - lo > kSpeedTolerance; ++i) {
     const double mid = 0.5 * (lo + hi);
     (LandingError(ball, striker, normal, mid, depth, nullptr) < 0.0 ? lo : hi) = mid;

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
+
 #include "sim_test_config.hpp"
 
 namespace ace::test {
@@ -42,7 +44,7 @@ struct HitFixture {
   }
 };
 
-TEST(StrikeSolver, AHintedSearchLandsAtTheTargetDepthAsTheFullSearchDoes) {
+TEST(StrikeSolver, TheQuickSearchLandsAtTheTargetDepthAsTheFullSearchDoes) {
   HitFixture f;
   sim::StrikeSolver solver(f.world.predictor(), f.world.racket_model());
   sim::StrikeTarget target;
@@ -58,6 +60,10 @@ TEST(StrikeSolver, AHintedSearchLandsAtTheTargetDepthAsTheFullSearchDoes) {
     if (!full) continue;
     ++solved;
     EXPECT_NEAR(f.LandingDepth(*full), 0.9, 1e-3);
+    const auto quick =
+        solver.SolveQuickly(crossing->state, physics::TableHalf::kRobot, target, nullptr);
+    ASSERT_TRUE(quick.has_value());
+    EXPECT_NEAR(f.LandingDepth(*quick), 0.9, 1e-3);
     // The next step's estimate: 1 cm and 5 cm/s off. Near hints and one 4 m/s off all land.
     physics::BallState next = crossing->state;
     next.p += Eigen::Vector3d(0.01, -0.01, 0.005);
@@ -65,9 +71,13 @@ TEST(StrikeSolver, AHintedSearchLandsAtTheTargetDepthAsTheFullSearchDoes) {
     for (const double off : {0.0, 0.1, -4.0}) {
       sim::Stroke hint = *full;
       hint.racket_speed += off;
-      const auto hinted = solver.Solve(next, physics::TableHalf::kRobot, target, hint);
+      const auto hinted = solver.SolveQuickly(next, physics::TableHalf::kRobot, target, &hint);
       ASSERT_TRUE(hinted.has_value()) << off;
       EXPECT_NEAR(f.LandingDepth(*hinted), 0.9, 1e-3) << off;
+      // A near hint is enough by itself; the far one may walk its bracket or search again.
+      if (off != -4.0) {
+        EXPECT_TRUE(solver.used_hint()) << off;
+      }
     }
   }
   EXPECT_GE(solved, 10);
@@ -80,6 +90,8 @@ TEST(HitPlanner, WeighsTheJointsByTheirVelocityLimitsAndRefusesTooFastStrokes) {
   request.target.face_tilt = 0.17;
   int planned = 0;
   int too_fast = 0;
+  double weighted_total = 0.0;
+  double plain_total = 0.0;
   for (const sim::InitialState& initial : f.Shots(30, 3)) {
     sim::HitPlan plan;
     request.max_velocity_fraction = std::numeric_limits<double>::infinity();
@@ -92,6 +104,21 @@ TEST(HitPlanner, WeighsTheJointsByTheirVelocityLimitsAndRefusesTooFastStrokes) {
     const robot::Twist twist = f.world.kinematics().RacketTwist(plan.q, plan.qd);
     EXPECT_LT((twist.linear - plan.stroke.racket_speed * plan.stroke.normal).norm(), 1e-6);
     EXPECT_LT(twist.angular.norm(), 1e-6);
+    // Weighed by the limits: no more of them used (sum of squares) than the plain minimum norm.
+    Eigen::Matrix<double, 6, 1> wanted;
+    wanted << plan.stroke.racket_speed * plan.stroke.normal, Eigen::Vector3d::Zero();
+    const robot::JointVector plain =
+        f.world.kinematics().Jacobian(plan.q).completeOrthogonalDecomposition().solve(wanted);
+    double weighted_sum = 0.0;
+    double plain_sum = 0.0;
+    for (std::size_t j = 0; j < f.c.limits.size(); ++j) {
+      const double v = f.c.limits.joints[j].velocity;
+      weighted_sum += std::pow(plan.qd(static_cast<Eigen::Index>(j)) / v, 2);
+      plain_sum += std::pow(plain(static_cast<Eigen::Index>(j)) / v, 2);
+    }
+    EXPECT_LE(weighted_sum, plain_sum * (1.0 + 1e-9));
+    weighted_total += weighted_sum;
+    plain_total += plain_sum;
     double fraction = 0.0;
     for (std::size_t j = 0; j < f.c.limits.size(); ++j) {
       fraction = std::max(fraction, std::abs(plan.qd(static_cast<Eigen::Index>(j))) /
@@ -108,6 +135,7 @@ TEST(HitPlanner, WeighsTheJointsByTheirVelocityLimitsAndRefusesTooFastStrokes) {
   }
   EXPECT_GE(planned, 10);
   EXPECT_LT(too_fast, planned);
+  EXPECT_LT(weighted_total, 0.8 * plain_total);  // measured 0.66: the rails carry less
 }
 
 TEST(HitPlanner, PlansForABallPastItsBounceWhenTold) {

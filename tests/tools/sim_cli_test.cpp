@@ -67,7 +67,8 @@ TEST(SimCli, TheStrikerPlaysThroughTheSensorsAndTheStepPlanner) {
   EXPECT_THAT(run.out, ::testing::ContainsRegex("planned +[1-9]"));
   EXPECT_THAT(run.out, ::testing::ContainsRegex("ok +[1-9]"));
   EXPECT_THAT(run.out, ::testing::Not(::testing::HasSubstr("limit_violation")));
-  EXPECT_THAT(run.out, ::testing::Not(::testing::HasSubstr(" collision  ")));
+  // No episode ends in a collision (the end-reason table's row; refused plans are another's).
+  EXPECT_THAT(run.out, ::testing::Not(::testing::ContainsRegex("\n collision +[0-9]")));
   const std::string first = ReadText(log);
   ASSERT_EQ(RunTool(args + log.string()).status, 0);
   EXPECT_EQ(ReadText(log), first);

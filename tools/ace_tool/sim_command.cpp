@@ -124,7 +124,8 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
   if (log.gcs_events() > 0) out << " GCS events:       " << log.gcs_events() << '\n';
   if (striker != nullptr) {
     const policy::StrikerControllerCounts& c = striker->counts();
-    out << "\n policy steps:     " << c.policy_steps << " (" << c.no_ball << " without a ball)\n";
+    out << "\n policy steps:     " << c.policy_steps << " (" << c.no_ball << " without a ball, "
+        << c.held << " holding a plan or the ball going away)\n";
     out << " hit plans:\n";
     for (int k = 0; k < sim::kHitPlanStatusCount; ++k) {
       if (c.hit_plans[static_cast<std::size_t>(k)] == 0) continue;

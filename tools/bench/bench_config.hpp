@@ -10,4 +10,8 @@ namespace ace::bench {
 void SetBenchmarkConfig(const app::AceConfig& config);
 const app::AceConfig& BenchmarkConfig();
 
+// BenchmarkConfig() with the robot's files and the shot datasets found in the source tree when
+// they are not where the working directory says (benchmarks run from anywhere).
+app::AceConfig BenchmarkConfigWithSourceTreePaths();
+
 }  // namespace ace::bench

@@ -7,7 +7,6 @@
 // step; the counters give the median and 99th percentile of each part's wall time.
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -20,11 +19,6 @@
 
 namespace {
 
-std::string InSourceTree(const std::string& path) {
-  if (std::filesystem::path(path).is_absolute() || std::filesystem::exists(path)) return path;
-  return (std::filesystem::path(ACE_SOURCE_DIR) / path).string();
-}
-
 double Percentile(std::vector<double> v, int p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -33,11 +27,7 @@ double Percentile(std::vector<double> v, int p) {
 
 void BM_PolicyStrikerStep(benchmark::State& state) {
   using Clock = std::chrono::steady_clock;
-  ace::app::AceConfig config = ace::bench::BenchmarkConfig();
-  config.world.robot.urdf = InSourceTree(config.world.robot.urdf);
-  config.world.robot.collision = InSourceTree(config.world.robot.collision);
-  config.shots.synthetic_file = InSourceTree(config.shots.synthetic_file);
-  config.shots.human_file = InSourceTree(config.shots.human_file);
+  const ace::app::AceConfig config = ace::bench::BenchmarkConfigWithSourceTreePaths();
   ace::sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits,
                                 config.sim, config.world);
   ace::sim::World& world = simulator.world();
@@ -60,41 +50,37 @@ void BM_PolicyStrikerStep(benchmark::State& state) {
   std::vector<double> action(2 * n);
   std::vector<double> observe_us, act_us, plan_us, step_us;
   ace::physics::Trajectory truth;
-  std::unique_ptr<ace::policy::ModelBasedStriker> striker;
+  ace::policy::ModelBasedStriker striker(hits, planner, ready, config.policy.striker);
   std::size_t shot = 0;
-  int k = 0;     // the shot's policy step
-  int used = 0;  // samples of the accepted plan executed
+  bool new_shot = true;
+  int k = 0;              // the shot's policy step
+  int used = 0;           // samples of the accepted plan executed
+  bool has_plan = false;  // this shot's
   std::int64_t planned = 0;
   for (auto _ : state) {
-    if (!striker || static_cast<std::size_t>(k * every) >= truth.samples.size()) {
+    if (new_shot || static_cast<std::size_t>(k * every) >= truth.samples.size()) {
       const ace::sim::InitialState& initial = shots[shot++ % shots.size()];
       world.predictor().Predict(initial.shot.State(), 0.0, 1.5, world.period(), truth);
-      striker = std::make_unique<ace::policy::ModelBasedStriker>(hits, planner, ready,
-                                                                 config.policy.striker);
+      striker.Reset();
       for (std::size_t j = 0; j < n; ++j)
         start[j] = {ready[j], 0.0, 0.0};
+      new_shot = false;
+      has_plan = false;
       k = 0;
       used = 0;
     }
     const double t = k * every * world.period();
     const ace::physics::BallState& ball = truth.samples[static_cast<std::size_t>(k * every)].state;
     const auto t0 = Clock::now();
-    if (ball.v.x() < 0.0) {
-      planned += striker->Observe(t, ball, 0.0) == ace::sim::HitPlanStatus::kPlanned;
-    }
+    planned += striker.Observe(t, ball, 0.0) == ace::sim::HitPlanStatus::kPlanned;
     const auto t1 = Clock::now();
-    striker->Act(t, start, action);
+    striker.Act(t, start, action);
     const auto t2 = Clock::now();
-    if (planner.Plan(start, action) == ace::control::StepStatus::kOk) used = 0;
-    const auto t3 = Clock::now();
-    used += every;
-    if (used > ace::control::kPolicyHorizonSegments) {
-      k = 1 << 20;  // no plan left to run: the next shot
-      continue;
+    if (planner.Plan(start, action) == ace::control::StepStatus::kOk) {
+      used = 0;
+      has_plan = true;
     }
-    for (std::size_t j = 0; j < n; ++j)
-      start[j] = planner.setpoint(used, static_cast<int>(j));
-    ++k;
+    const auto t3 = Clock::now();
     const auto us = [](Clock::time_point a, Clock::time_point b) {
       return std::chrono::duration<double, std::micro>(b - a).count();
     };
@@ -104,6 +90,15 @@ void BM_PolicyStrikerStep(benchmark::State& state) {
       plan_us.push_back(us(t2, t3));
       step_us.push_back(us(t0, t3));
     }
+    used += every;
+    ++k;
+    // Without a plan of this shot's, or with the accepted one run out: the next shot.
+    if (!has_plan || used > ace::control::kPolicyHorizonSegments) {
+      new_shot = true;
+      continue;
+    }
+    for (std::size_t j = 0; j < n; ++j)
+      start[j] = planner.setpoint(used, static_cast<int>(j));
   }
   state.counters["p50_us"] = Percentile(step_us, 50);
   state.counters["p99_us"] = Percentile(step_us, 99);
@@ -112,8 +107,9 @@ void BM_PolicyStrikerStep(benchmark::State& state) {
   state.counters["act_p99_us"] = Percentile(act_us, 99);
   state.counters["plan_p50_us"] = Percentile(plan_us, 50);
   state.counters["plan_p99_us"] = Percentile(plan_us, 99);
+  // Steps whose Observe() planned a hit (the others held a plan, or found none).
   state.counters["planned_fraction"] =
-      static_cast<double>(planned) / static_cast<double>(state.iterations());
+      static_cast<double>(planned) / static_cast<double>(std::max<std::size_t>(1, step_us.size()));
 }
 BENCHMARK(BM_PolicyStrikerStep)->Unit(benchmark::kMicrosecond);
 

@@ -21,19 +21,8 @@
 
 namespace {
 
-// The data files the configuration names, found in the source tree when they are not where the
-// working directory says.
-std::string InSourceTree(const std::string& path) {
-  if (std::filesystem::path(path).is_absolute() || std::filesystem::exists(path)) return path;
-  return (std::filesystem::path(ACE_SOURCE_DIR) / path).string();
-}
-
 void RunEpisodes(benchmark::State& state, bool scripted) {
-  ace::app::AceConfig config = ace::bench::BenchmarkConfig();
-  config.world.robot.urdf = InSourceTree(config.world.robot.urdf);
-  config.world.robot.collision = InSourceTree(config.world.robot.collision);
-  config.shots.synthetic_file = InSourceTree(config.shots.synthetic_file);
-  config.shots.human_file = InSourceTree(config.shots.human_file);
+  const ace::app::AceConfig config = ace::bench::BenchmarkConfigWithSourceTreePaths();
   ace::sim::Simulator simulator(config.physics, config.joint_dynamics, config.joint_limits,
                                 config.sim, config.world);
   const ace::sim::InitialStateSampler sampler(config.shots, simulator.world().predictor());

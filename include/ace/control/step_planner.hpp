@@ -37,6 +37,7 @@ enum class StepStatus : int {
                          // certify its motion (collision_check() says where)
   kResetInfeasible = 6,  // no reset within the limits from the plan's end (a bug: S has one)
 };
+inline constexpr int kStepStatusCount = 7;
 const char* ToString(StepStatus status);
 
 class StepPlanner {

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <vector>
@@ -21,16 +22,17 @@
 #include "ace/core/config.hpp"
 #include "ace/physics/ball_state.hpp"
 #include "ace/sim/hit_planner.hpp"
+#include "ace/sim/quintic.hpp"
 
 namespace ace::policy {
 
 // The `policy.striker` section.
 struct StrikerConfig {
-  double strike_x = -1.5;     // the strike plane x = strike_x [m]
-  double target_depth = 0.9;  // aimed landing |x| on the opponent's half [m]
-  double face_tilt = 0.17;    // face normal above the horizontal [rad]
-  double swing_time = 1.0;    // the swing begins at most this long before the hit [s]
-  double follow_time = 0.15;  // from the hit to rest [s]
+  double strike_x = -1.5;                  // the strike plane x = strike_x [m]
+  double target_depth = 0.9;               // aimed landing |x| on the opponent's half [m]
+  double face_tilt = 0.17453292519943295;  // face normal above the horizontal, 10 deg [rad]
+  double swing_time = 1.0;                 // the swing begins at most this long before the hit [s]
+  double follow_time = 0.15;               // from the hit to rest [s]
   // The stroke may ask a joint for at most this fraction of its velocity limit: the rest is
   // the room the safe set needs to stop it after the hit.
   double max_velocity_fraction = 0.8;
@@ -52,18 +54,6 @@ PolicyConfig ParsePolicyConfig(const core::ConfigNode& policy, double command_pe
 enum class StrikerPhase : int { kReady = 0, kSwing, kFollow };
 const char* ToString(StrikerPhase phase);
 
-// q(s) = sum c_k s^k for s in [0, duration], with given position, velocity and acceleration
-// at both ends.
-struct Quintic {
-  double duration = 0.0;
-  double c[6] = {};
-
-  static Quintic Between(double q0, double v0, double a0, double q1, double v1, double a1,
-                         double duration);
-  // Position, velocity and acceleration at s, clamped to [0, duration].
-  void At(double s, double& q, double& qd, double& qdd) const;
-};
-
 // Not thread-safe: one per policy thread. `hits` and `planner` are borrowed.
 class ModelBasedStriker {
  public:
@@ -72,12 +62,16 @@ class ModelBasedStriker {
                     std::span<const double> ready, const StrikerConfig& config);
 
   // The ball as the tracker estimates it at time t, and the skill's aimed landing y. Re-plans
-  // the hit while it is still ahead; a ball flying away from the robot (vx >= 0), or a hit due
-  // or past whose follow-through has not run out, leaves the plan as it is, and so does a
-  // failed re-plan (one bad estimate does not drop a swing under way). Returns what the
-  // planner said (kPlanned when the plan was kept). Allocates only in the inverse kinematics'
-  // result. Without calls (no ball) a plan runs out and the striker waits at the ready pose.
-  sim::HitPlanStatus Observe(double t, const physics::BallState& ball, double y_desired);
+  // the hit while it is still ahead and returns what the planner said; a failed re-plan keeps
+  // the plan under way (one bad estimate does not drop a swing). Returns nullopt, planning
+  // nothing, for a ball flying away from the robot (vx >= 0: the next ball towards it is
+  // searched afresh) and while the follow-through of a hit due or past has not run out.
+  // Allocates (the inverse kinematics' result, the Jacobian's decomposition). Without calls (no
+  // ball) a plan runs out and the striker waits at the ready pose.
+  std::optional<sim::HitPlanStatus> Observe(double t, const physics::BallState& ball,
+                                            double y_desired);
+  // Forgets the plan, the stroke and the bounce: a new episode, the robot at the ready pose.
+  void Reset();
 
   // The action (a_q for every joint, then a_qd; each in [-1, 1]) for the policy step from
   // `start` (each joint's commanded state at t). Does not allocate.
@@ -109,7 +103,9 @@ class ModelBasedStriker {
   sim::HitPlan hit_;
   bool has_hit_ = false;
   std::optional<sim::Stroke> stroke_hint_;
-  std::vector<Quintic> follow_;  // per joint, hit to rest
+  sim::StrikeSolver::TiltScan scan_;  // where the tilt scan goes on for this ball
+  double bounce_t_ = std::numeric_limits<double>::quiet_NaN();  // predicted, on the robot's half
+  std::vector<sim::Quintic> follow_;                            // per joint, hit to rest
   robot::JointVector seed_;
   control::FeasibleRegion region_;
   std::uint64_t clamped_ = 0;

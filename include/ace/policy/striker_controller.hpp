@@ -4,9 +4,9 @@
 // step planner (mapper, jerk-minimising QP, limit and collision checks, reset) turns the action
 // into the setpoints of the next horizon; every command period the joints get the accepted
 // plan's setpoint (its reset once a plan has run out without a successor). The setpoints go
-// through the inverse of the simulated joints' model (delay and second-order lag), as the
-// scripted robot's commands do: the drives' feed-forward, which the daemon's CAN path does not
-// yet have.
+// through the inverse of the simulated joints' model (robot::FollowingCommand: delay and
+// second-order lag), as the scripted robot's commands do: the drives' feed-forward, which the
+// daemon's CAN path does not yet have.
 #pragma once
 
 #include <array>
@@ -24,10 +24,12 @@ namespace ace::policy {
 struct StrikerControllerCounts {
   std::uint64_t policy_steps = 0;
   std::uint64_t no_ball = 0;  // policy steps without a tracked ball
-  std::array<std::uint64_t, sim::kHitPlanStatusCount>
-      hit_plans{};                       // Observe()'s answers, by sim::HitPlanStatus
-  std::array<std::uint64_t, 7> plans{};  // StepPlanner::Plan()'s, by control::StepStatus
-  std::uint64_t reset_commands = 0;      // command periods that ran a plan's reset
+  std::uint64_t held = 0;     // steps whose Observe() planned nothing (ball away, follow-through)
+  // Observe()'s answers when it planned, by sim::HitPlanStatus.
+  std::array<std::uint64_t, sim::kHitPlanStatusCount> hit_plans{};
+  // StepPlanner::Plan()'s, by control::StepStatus.
+  std::array<std::uint64_t, control::kStepStatusCount> plans{};
+  std::uint64_t reset_commands = 0;  // command periods that ran a plan's reset
 };
 
 class StrikerController : public sim::RobotController, public sim::EpisodeObserver {
@@ -49,8 +51,11 @@ class StrikerController : public sim::RobotController, public sim::EpisodeObserv
 
  private:
   void PolicyStep(double t);
-  // The commanded state of joint j at time t: the accepted plan's setpoint, or its reset after it.
-  control::JointSample Commanded(std::size_t j, double t) const;
+  // The commanded state of joint j `periods` command periods after the accepted plan's start
+  // (a fraction interpolates linearly between samples): the plan's setpoints, then its reset.
+  control::JointSample Commanded(std::size_t j, double periods) const;
+  // Sample k (a whole number of periods) of that.
+  control::JointSample Sample(std::size_t j, std::int64_t k) const;
 
   sim::World& world_;
   physics::PhysicsParams physics_;
@@ -63,11 +68,11 @@ class StrikerController : public sim::RobotController, public sim::EpisodeObserv
   int policy_every_;
   std::vector<double> ready_;
   double y_desired_ = 0.0;
-  std::int64_t step_ = 0;
-  double plan_t0_ = 0.0;  // the accepted plan's start: setpoint k is at plan_t0_ + k T
+  std::int64_t step_ = 0;       // command periods since the episode's start
+  std::int64_t plan_step_ = 0;  // the accepted plan's start: its setpoint k is at plan_step_ + k
   bool has_plan_ = false;
   std::vector<control::JointSample> start_;
-  std::vector<control::JointSample> plan_start_;  // the accepted plan's, at plan_t0_
+  std::vector<control::JointSample> plan_start_;  // the accepted plan's, at plan_step_
   std::vector<double> action_;
   StrikerControllerCounts counts_;
 };

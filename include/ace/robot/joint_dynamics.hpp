@@ -33,6 +33,19 @@ struct JointCommand {
   double qd = 0.0;
 };
 
+// The model inverted, for a controller that knows its joint's reference ahead: a command issued
+// now takes effect `delay` later and holds for a period, so it should be the reference at
+// FollowingLead() from now (the middle of that hold), position plus the second-order lag
+// qdd / omega^2, velocity as planned (a drive's feed-forward).
+inline double FollowingLead(const JointDynamicsParams& joint, double command_period) {
+  return joint.delay + 0.5 * command_period;
+}
+inline JointCommand FollowingCommand(const JointDynamicsParams& joint, double q, double qd,
+                                     double qdd) {
+  const double omega = joint.natural_frequency;
+  return {q + qdd / (omega * omega), qd};
+}
+
 // One joint:  qdd = omega^2 (q_cmd - q) + 2 zeta_d omega (qd_cmd - qd),  with the command
 // applied tau after it was issued. Step() advances exactly one command period; it does not
 // allocate and costs three 2x2 matrix-vector products.

@@ -98,7 +98,7 @@ class SimulatedCia402Drive {
   io::cia402::State state_ = io::cia402::State::kSwitchOnDisabled;
   std::int8_t mode_ = 0;
   std::uint16_t heartbeat_ms_ = 0;
-  std::uint32_t consumer_ = 0;  // 1016h:01, node << 16 | time [ms]
+  std::uint32_t consumer_ = 0;         // 1016h:01, node << 16 | time [ms]
   std::int16_t abort_connection_ = 1;  // 6007h (the profile's default: fault)
   bool consuming_ = false;             // from the first consumed heartbeat until a timeout
   std::int64_t consumed_heartbeat_ns_ = 0;

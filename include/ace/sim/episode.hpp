@@ -18,6 +18,7 @@
 #include "ace/physics/predictor.hpp"
 #include "ace/robot/joint_dynamics.hpp"
 #include "ace/sim/hit_planner.hpp"
+#include "ace/sim/quintic.hpp"
 #include "ace/sim/sensor_models.hpp"
 #include "ace/sim/shots.hpp"
 #include "ace/sim/strike.hpp"
@@ -157,14 +158,6 @@ class ScriptedStriker : public RobotController {
   }
 
  private:
-  // q(t) = sum c_k (t - t0)^k on [t0, t0 + duration].
-  struct Quintic {
-    double t0 = 0.0;
-    double duration = 0.0;
-    double c[6] = {};
-  };
-  static Quintic MakeQuintic(double t0, double duration, double q0, double v0, double q1,
-                             double v1);
   // Position, velocity and acceleration of joint j's plan at time t.
   void Reference(std::size_t j, double t, double& q, double& qd, double& qdd) const;
 
@@ -175,6 +168,7 @@ class ScriptedStriker : public RobotController {
   bool planned_ = false;
   const char* status_ = "no episode yet";
   double t_hit_ = 0.0;
+  double t_swing_ = 0.0;         // the swing's start
   std::vector<Quintic> swing_;   // per joint, ready to hit
   std::vector<Quintic> follow_;  // per joint, hit to rest
 };

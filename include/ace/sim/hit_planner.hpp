@@ -45,6 +45,9 @@ struct HitRequest {
   // The ball has bounced on the robot's half already, at this time [s] (NaN: not yet, the
   // prediction must have the bounce before the crossing).
   double bounced_at = std::numeric_limits<double>::quiet_NaN();
+  // The stroke by StrikeSolver::SolveQuickly (from the hint Plan() is given) rather than
+  // Solve() (the scripted robot's).
+  bool quick_search = false;
   // The largest |qd_j| / velocity limit the stroke may ask (infinity: unchecked).
   double max_velocity_fraction = std::numeric_limits<double>::infinity();
 };
@@ -60,17 +63,21 @@ class HitPlanner {
   // The world's own parts.
   explicit HitPlanner(World& world);
 
-  // Plans the hit for `ball` at time t; the inverse kinematics starts from `seed`, the stroke
-  // search from `hint` when given (the previous plan's stroke). On kPlanned `out` holds the
-  // plan; otherwise it is unchanged.
+  // Plans the hit for `ball` at time t; the inverse kinematics starts from `seed`, a quick
+  // stroke search from `hint` when given (the last step's stroke) and, with `scan`, over a
+  // part of the tilts (StrikeSolver::SolveQuickly). On kPlanned `out` holds the plan;
+  // otherwise it is unchanged.
   HitPlanStatus Plan(const physics::BallState& ball, double t, const HitRequest& request,
-                     const robot::JointVector& seed, HitPlan& out, const Stroke* hint = nullptr);
+                     const robot::JointVector& seed, HitPlan& out, const Stroke* hint = nullptr,
+                     StrikeSolver::TiltScan* scan = nullptr);
 
   // The prediction of the last Plan().
   const physics::Trajectory& prediction() const { return prediction_; }
   // The stroke the last Plan() found, also when the pose then failed (out of reach, collides,
   // too fast): the next search's hint for the same ball.
   const std::optional<Stroke>& last_stroke() const { return last_stroke_; }
+  // The bounce on the robot's half in the last Plan()'s prediction (NaN: none, or told).
+  double last_bounce() const { return last_bounce_; }
 
  private:
   const physics::BallPredictor& predictor_;
@@ -82,6 +89,7 @@ class HitPlanner {
   RacketGeometry racket_;
   physics::Trajectory prediction_;
   std::optional<Stroke> last_stroke_;
+  double last_bounce_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace ace::sim

@@ -48,29 +48,56 @@ class StrikeSolver {
   // |x| on the other half, or nullopt when no racket speed at any of the tilts does.
   std::optional<Stroke> Solve(const physics::BallState& ball, physics::TableHalf striker,
                               const StrikeTarget& target);
-  // The same, starting from a stroke found for a nearby ball (the last policy step's): its tilt
-  // turned towards the target from this ball, the speed by regula falsi (Illinois) to
-  // kDepthTolerance in a bracket of kHintBracket either side of the hint's, walked (doubling,
-  // up to kHintExpansions times) towards the target depth if it does not hold it; otherwise
-  // Solve(). A fifth of the ball predictions; the stroke can differ from Solve()'s within the
-  // tolerances.
-  std::optional<Stroke> Solve(const physics::BallState& ball, physics::TableHalf striker,
-                              const StrikeTarget& target, const Stroke& hint);
+  // The same by fewer flight predictions, for a policy that searches every step: from `hint`
+  // when given (a stroke found for a nearby ball, the last step's) its tilt turned towards the
+  // target from this ball and the speed in a bracket of kHintBracket either side of the hint's,
+  // walked (doubling, up to kHintExpansions times) towards the target depth; failing that (or
+  // without a hint) the tilts in Solve()'s order. The speed by regula falsi (Illinois) to
+  // kDepthTolerance rather than bisection: a fifth of the predictions with a hint, a third
+  // without. The stroke can differ from Solve()'s within the tolerances.
+  //
+  // With `scan`, a call tries at most scan->per_call tilts, from scan->next on, and leaves in
+  // scan->next where the next call (the next step's, for the next estimate of the same ball)
+  // goes on: no call pays for the whole scan.
+  struct TiltScan {
+    int next = 0;      // index into the tilts in Solve()'s order
+    int per_call = 1;  // tilts tried per call after the hint
+  };
+  std::optional<Stroke> SolveQuickly(const physics::BallState& ball, physics::TableHalf striker,
+                                     const StrikeTarget& target, const Stroke* hint,
+                                     TiltScan* scan = nullptr);
+  static constexpr double kShort = -10.0;
+  static constexpr double kLong = 10.0;
+  static constexpr double kLandingBound = 5.0;  // beyond any landing's error on a 2.74 m table
+  // A bracket this narrow [m/s] with no landing at its ends closes on a jump: SolveQuickly()
+  // gives that tilt up (Solve() goes on to kSpeedTolerance).
+  static constexpr double kJumpWidth = 0.01;
+  // Whether the last SolveQuickly() found its stroke from the hint.
+  bool used_hint() const { return used_hint_; }
   static constexpr double kHintBracket = 0.25;  // [m/s] either side
   static constexpr int kHintExpansions = 4;
   static constexpr double kDepthTolerance = 1e-4;  // [m]
 
  private:
   std::optional<Stroke> SolveAtTilt(const physics::BallState& ball, physics::TableHalf striker,
-                                    const StrikeTarget& target, double tilt);
-  // Landing depth error for a racket speed: negative when short (net, own half), positive when
-  // long (no landing on the far half).
+                                    const StrikeTarget& target, double tilt,
+                                    bool regula_falsi = false);
+  std::optional<Stroke> SolveNear(const physics::BallState& ball, physics::TableHalf striker,
+                                  const StrikeTarget& target, const Stroke& hint);
+  // Closes the bracket [lo, hi] (short at lo, long at hi) by regula falsi; nullopt when it
+  // closes on a jump rather than a landing within kLandingCheck.
+  std::optional<Stroke> Close(const physics::BallState& ball, physics::TableHalf striker,
+                              const Eigen::Vector3d& normal, double depth, double lo, double hi,
+                              double f_lo, double f_hi);
+  // Landing depth error for a racket speed [m]: |x| - depth for a landing on the far half
+  // (within +-kLandingBound), kShort for the net or the own half, kLong for no landing there.
   double LandingError(const physics::BallState& ball, physics::TableHalf striker,
                       const Eigen::Vector3d& normal, double speed, double depth,
                       physics::BallState* after);
 
   const physics::BallPredictor& predictor_;
   physics::RacketContactModel& racket_model_;
+  bool used_hint_ = false;
 };
 
 }  // namespace ace::sim
