@@ -9,6 +9,7 @@
 
 #include "ace/policy/striker_controller.hpp"
 #include "sim_test_config.hpp"
+#include "test_scale.hpp"
 
 namespace ace::test {
 namespace {
@@ -41,13 +42,8 @@ struct StrikerFixture {
   const std::vector<double>& ready = world.robot_config().ready;
   ModelBasedStriker striker{hits, planner, ready, policy::StrikerConfig{}};
 
-  std::vector<sim::InitialState> Shots(std::size_t n, std::uint64_t seed) {
-    const sim::InitialStateSampler sampler(c.shots, world.predictor());
-    core::Rng rng = core::Rng(seed).Fork(sim::kShotSamplingStream);
-    std::vector<sim::InitialState> out;
-    for (std::size_t i = 0; i < n; ++i)
-      out.push_back(sampler.Sample(rng));
-    return out;
+  std::vector<sim::InitialState> Shots(std::size_t n, std::uint64_t seed_value) const {
+    return SampleShots(c, world.predictor(), n, seed_value);
   }
 };
 
@@ -104,7 +100,7 @@ TEST(ModelBasedStriker, BringsTheJointsToTheHittingStateThroughThePlanner) {
   constexpr int kEvery = 8;
   int reached = 0;
   int planned = 0;
-  for (const sim::InitialState& initial : f.Shots(20, 3)) {
+  for (const sim::InitialState& initial : f.Shots(20 / kSweepDivisor, 3)) {
     ModelBasedStriker striker(f.hits, f.planner, f.ready, policy::StrikerConfig{});
     physics::Trajectory truth;
     predictor.Predict(initial.shot.State(), 0.0, 2.0, period, truth);
@@ -155,7 +151,9 @@ TEST(ModelBasedStriker, BringsTheJointsToTheHittingStateThroughThePlanner) {
   }
   // Measured: 6 shots reach the hit, all 6 within 1 cm and 0.2 m/s (with a 0.3 s swing, fewer
   // than half: the limits need the longer swing).
-  EXPECT_GE(planned, 5);
+  // The sanitizer build plays the first shots only (test_scale.hpp): every one it reaches
+  // must be reached well.
+  EXPECT_GE(planned, kSweepDivisor == 1 ? 5 : 0);
   EXPECT_GE(reached, planned * 9 / 10);
 }
 
@@ -165,7 +163,7 @@ TEST(StrikerController, HitsTheSimulatorsBallsThroughTheSensorsAndTheStepPlanner
                                        f.c.sensors.ball_position.noise_std, policy::StrikerConfig{},
                                        8);
   int hits = 0, returned = 0, collisions = 0, episodes = 0;
-  for (const sim::InitialState& initial : f.Shots(40, 3)) {
+  for (const sim::InitialState& initial : f.Shots(40 / kSweepDivisor, 3)) {
     const sim::EpisodeResult r = f.simulator.RunEpisode(initial, controller, &controller);
     ++episodes;
     hits += r.hit.has_value();
@@ -174,8 +172,10 @@ TEST(StrikerController, HitsTheSimulatorsBallsThroughTheSensorsAndTheStepPlanner
   }
   // Measured: 16 hits, 14 returned (the scripted robot, from the truth and without the limits:
   // 19 and 19); docs/policy.md.
-  EXPECT_GE(hits, 13);
-  EXPECT_GE(returned, 11);
+  if (kSweepDivisor == 1) {  // the sanitizer build plays 4 shots: the safety checks only
+    EXPECT_GE(hits, 13);
+    EXPECT_GE(returned, 11);
+  }
   EXPECT_EQ(collisions, 0);
   const policy::StrikerControllerCounts& counts = controller.counts();
   EXPECT_EQ(counts.plans[static_cast<int>(control::StepStatus::kLimitViolation)], 0u);

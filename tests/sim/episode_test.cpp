@@ -194,22 +194,12 @@ TEST(Episode, TimeLimitEndsALongEpisode) {
 
 // ---- The scripted robot, sensors, reproducibility ---------------------------------------------
 
-std::vector<InitialState> Sampled(const SimTestConfig& c, sim::Simulator& simulator, std::size_t n,
-                                  std::uint64_t seed) {
-  const sim::InitialStateSampler sampler(c.shots, simulator.world().predictor());
-  core::Rng rng = core::Rng(seed).Fork(sim::kShotSamplingStream);
-  std::vector<InitialState> out;
-  for (std::size_t i = 0; i < n; ++i)
-    out.push_back(sampler.Sample(rng));
-  return out;
-}
-
 TEST(ScriptedStriker, HitsMostBallsItPlansForAndReturnsMany) {
   const SimTestConfig c = LoadSimTestConfig();
   sim::Simulator simulator = MakeSimulator(c);
   sim::ScriptedStriker striker(simulator.world(), c.sim.scripted);
   int planned = 0, planned_hits = 0, returned = 0;
-  const auto episodes = Sampled(c, simulator, 40, 3);
+  const auto episodes = SampleShots(c, simulator.world().predictor(), 40, 3);
   for (const InitialState& initial : episodes) {
     const EpisodeResult r = simulator.RunEpisode(initial, striker);
     if (striker.planned()) {
@@ -259,7 +249,7 @@ TEST(Simulator, MeasurementsArriveInOrderFromTheGridWithinTheirEpisode) {
   sim::Simulator simulator = MakeSimulator(c);
   sim::ScriptedStriker striker(simulator.world(), c.sim.scripted);
   Recorder recorder;
-  for (const InitialState& initial : Sampled(c, simulator, 10, 5))
+  for (const InitialState& initial : SampleShots(c, simulator.world().predictor(), 10, 5))
     simulator.RunEpisode(initial, striker, &recorder);
   ASSERT_EQ(recorder.results.size(), 10u);
   ASSERT_GT(recorder.measurements.size(), 1000u);
@@ -292,7 +282,7 @@ TEST(Simulator, SameSeedAndConfigReproduceEveryEpisodeBitForBit) {
     sim::Simulator simulator = MakeSimulator(config);
     sim::ScriptedStriker striker(simulator.world(), config.sim.scripted);
     std::vector<EpisodeResult> results;
-    for (const InitialState& initial : Sampled(config, simulator, 12, 9))
+    for (const InitialState& initial : SampleShots(config, simulator.world().predictor(), 12, 9))
       results.push_back(simulator.RunEpisode(initial, striker));
     return results;
   };

@@ -25,12 +25,7 @@ struct HitFixture {
       Eigen::Map<const robot::JointVector>(ready.data(), static_cast<Eigen::Index>(ready.size()));
 
   std::vector<sim::InitialState> Shots(std::size_t n, std::uint64_t seed_value) const {
-    const sim::InitialStateSampler sampler(c.shots, world.predictor());
-    core::Rng rng = core::Rng(seed_value).Fork(sim::kShotSamplingStream);
-    std::vector<sim::InitialState> out;
-    for (std::size_t i = 0; i < n; ++i)
-      out.push_back(sampler.Sample(rng));
-    return out;
+    return SampleShots(c, world.predictor(), n, seed_value);
   }
   // |x| of the first contact after the stroke, NaN when it is not the far half's table.
   double LandingDepth(const sim::Stroke& stroke) const {

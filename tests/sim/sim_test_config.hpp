@@ -7,7 +7,9 @@
 #include <vector>
 
 #include "ace/core/config.hpp"
+#include "ace/core/random.hpp"
 #include "ace/physics/params.hpp"
+#include "ace/physics/predictor.hpp"
 #include "ace/robot/joint_dynamics.hpp"
 #include "ace/robot/joint_limits.hpp"
 #include "ace/sim/episode.hpp"
@@ -44,6 +46,18 @@ inline SimTestConfig LoadSimTestConfig(const std::vector<std::string>& overrides
   c.shots = sim::ParseShotSamplingConfig(sim.Child("shots"));
   c.sim = sim::ParseSimConfig(sim, c.sensors);
   return c;
+}
+
+// n initial states drawn as the simulator's tools draw them (the shot-sampling stream of `seed`).
+inline std::vector<sim::InitialState> SampleShots(const SimTestConfig& c,
+                                                  const physics::BallPredictor& predictor,
+                                                  std::size_t n, std::uint64_t seed) {
+  const sim::InitialStateSampler sampler(c.shots, predictor);
+  core::Rng rng = core::Rng(seed).Fork(sim::kShotSamplingStream);
+  std::vector<sim::InitialState> out;
+  for (std::size_t i = 0; i < n; ++i)
+    out.push_back(sampler.Sample(rng));
+  return out;
 }
 
 }  // namespace ace::test

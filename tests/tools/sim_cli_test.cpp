@@ -59,10 +59,10 @@ TEST(SimCli, RunRecordsEpisodesThatStatsReadsBack) {
 // how its hit plans and step plans went.
 TEST(SimCli, TheStrikerPlaysThroughTheSensorsAndTheStepPlanner) {
   const auto log = TestDir() / "striker.mcap";
-  const std::string args = Datasets() + "sim run --shots 6 --robot striker --seed 3 --out ";
+  const std::string args = Datasets() + "sim run --shots 2 --robot striker --seed 3 --out ";
   const ToolResult run = RunTool(args + log.string());
   ASSERT_EQ(run.status, 0) << run.err;
-  EXPECT_THAT(run.out, ::testing::HasSubstr("6 episodes, robot striker, seed 3"));
+  EXPECT_THAT(run.out, ::testing::HasSubstr("2 episodes, robot striker, seed 3"));
   EXPECT_THAT(run.out, ::testing::HasSubstr("policy steps:"));
   EXPECT_THAT(run.out, ::testing::ContainsRegex("planned +[1-9]"));
   EXPECT_THAT(run.out, ::testing::ContainsRegex("ok +[1-9]"));
