@@ -36,7 +36,11 @@ HitPlanner::HitPlanner(const physics::BallPredictor& predictor,
       limits_(limits),
       collision_(collision),
       collision_margin_(collision_margin),
-      racket_(racket) {}
+      racket_(racket),
+      velocity_limits_(static_cast<Eigen::Index>(limits.size())) {
+  for (std::size_t j = 0; j < limits.size(); ++j)
+    velocity_limits_(static_cast<Eigen::Index>(j)) = limits.joints[j].velocity;
+}
 
 HitPlanner::HitPlanner(World& world)
     : HitPlanner(world.predictor(), world.racket_model(), world.kinematics(), world.limits(),
@@ -79,19 +83,14 @@ HitPlanStatus HitPlanner::Plan(const physics::BallState& ball, double t, const H
   // radians and loads the rails: it asked rail_x for up to 2.7 times its limit.
   Eigen::Matrix<double, 6, 1> twist;
   twist << stroke->racket_speed * stroke->normal, Eigen::Vector3d::Zero();
-  const auto n = static_cast<Eigen::Index>(limits_.size());
-  Eigen::VectorXd scale(n);
-  for (Eigen::Index j = 0; j < n; ++j)
-    scale(j) = limits_.joints[static_cast<std::size_t>(j)].velocity;
-  const robot::RacketJacobian scaled = kinematics_.Jacobian(ik.q) * scale.asDiagonal();
+  const robot::RacketJacobian scaled = kinematics_.Jacobian(ik.q) * velocity_limits_.asDiagonal();
   const Eigen::VectorXd fraction = scaled.completeOrthogonalDecomposition().solve(twist);
   if (fraction.cwiseAbs().maxCoeff() > request.max_velocity_fraction)
     return HitPlanStatus::kTooFast;
-  out.qd = scale.cwiseProduct(fraction);
+  out.qd = velocity_limits_.cwiseProduct(fraction);
   out.q = ik.q;
   out.t_hit = crossing->t;
   out.t_bounce = t_bounce;
-  out.ball = crossing->state;
   out.stroke = *stroke;
   out.racket = pose;
   return HitPlanStatus::kPlanned;

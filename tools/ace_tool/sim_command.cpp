@@ -139,6 +139,8 @@ int RunSimRun(const app::AceConfig& config, std::size_t count, const std::string
                  c.plans[static_cast<std::size_t>(k)]);
     }
     out << " reset commands:   " << c.reset_commands << '\n';
+    out << " targets into F:   " << striker->striker().clamped_targets()
+        << " (joint references out of reach within a horizon)\n";
   }
   return 0;
 }

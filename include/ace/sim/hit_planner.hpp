@@ -29,9 +29,8 @@ inline constexpr int kHitPlanStatusCount = 6;
 const char* ToString(HitPlanStatus status);
 
 struct HitPlan {
-  double t_hit = 0.0;       // when the ball crosses the strike plane [s]
-  double t_bounce = 0.0;    // its bounce on the robot's half before (predicted, or as requested)
-  physics::BallState ball;  // the predicted ball then
+  double t_hit = 0.0;     // when the ball crosses the strike plane [s]
+  double t_bounce = 0.0;  // its bounce on the robot's half before (predicted, or as requested)
   Stroke stroke;
   Eigen::Isometry3d racket = Eigen::Isometry3d::Identity();  // the racket pose at the hit
   robot::JointVector q;                                      // [m] or [rad]
@@ -71,8 +70,6 @@ class HitPlanner {
                      const robot::JointVector& seed, HitPlan& out, const Stroke* hint = nullptr,
                      StrikeSolver::TiltScan* scan = nullptr);
 
-  // The prediction of the last Plan().
-  const physics::Trajectory& prediction() const { return prediction_; }
   // The stroke the last Plan() found, also when the pose then failed (out of reach, collides,
   // too fast): the next search's hint for the same ball.
   const std::optional<Stroke>& last_stroke() const { return last_stroke_; }
@@ -87,6 +84,7 @@ class HitPlanner {
   const robot::CollisionModel& collision_;
   double collision_margin_;
   RacketGeometry racket_;
+  Eigen::VectorXd velocity_limits_;  // per joint, the weights of the joint velocities
   physics::Trajectory prediction_;
   std::optional<Stroke> last_stroke_;
   double last_bounce_ = std::numeric_limits<double>::quiet_NaN();
