@@ -136,7 +136,8 @@ sim:
     placement_scale: 1.525     # |y_landing - y_desired| at which the placement term reaches 0 [m]
     spin_scale: 100.0          # ball-frame w_y at landing that makes the spin term 1 [rad/s]
   scripted:                    # the scripted robot of `ace-tool sim run --robot scripted`
-    strike_x: -1.5             # it meets the ball where it crosses this plane after its bounce [m]
+    strike_x_near: -1.3        # it meets the ball where it is highest after its bounce between
+    strike_x_far: -2.1         # these planes (equal: where it crosses the one) [m]
     swing_time: 0.3            # from the ready pose to the hit [s]
     follow_time: 0.15          # from the hit back to rest [s]
     target_depth: 0.9          # aimed landing |x| on the opponent's half [m]
@@ -237,7 +238,8 @@ gcs:                       # gaze control: the three event cameras' mirrors and 
 policy:                    # the policy step and the model-based striker (docs/policy.md)
   period: 0.008              # between policy steps: a whole number of command periods, at most the 32 ms horizon [s]
   striker:                   # `ace-tool sim run --robot striker`
-    strike_x: -1.5           # it meets the ball where it crosses this plane after its bounce [m]
+    strike_x_near: -1.3      # it meets the ball where it is highest after its bounce between
+    strike_x_far: -2.1       # these planes (equal: where it crosses the one) [m]
     target_depth: 0.9        # aimed landing |x| on the opponent's half [m]
     face_tilt_deg: 10.0      # racket face normal above the horizontal [deg]
     swing_time: 1.0          # the swing begins at most this long before the hit [s]

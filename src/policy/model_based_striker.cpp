@@ -13,7 +13,7 @@ using core::NumberRange;
 
 StrikerConfig ParseStrikerConfig(const core::ConfigNode& striker) {
   StrikerConfig c;
-  c.strike_x = striker.Number("strike_x", NumberRange::Closed(-3.0, 0.0), "m");
+  c.window = sim::ParseStrikeWindow(striker);
   c.target_depth = striker.Number("target_depth", NumberRange::Closed(0.0, 1.37), "m");
   c.face_tilt = striker.Number("face_tilt_deg", NumberRange::Closed(-80.0, 80.0), "deg") *
                 std::numbers::pi / 180.0;
@@ -83,7 +83,7 @@ std::optional<sim::HitPlanStatus> ModelBasedStriker::Observe(double t,
     return std::nullopt;
   }
   sim::HitRequest request;
-  request.strike_x = config_.strike_x;
+  request.window = config_.window;
   request.target.landing = {config_.target_depth, y_desired};
   request.target.face_tilt = config_.face_tilt;
   request.max_velocity_fraction = config_.max_velocity_fraction;

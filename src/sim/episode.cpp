@@ -99,7 +99,7 @@ SimConfig ParseSimConfig(const core::ConfigNode& sim, const SensorModelsConfig& 
 
   const core::ConfigNode scripted = sim.Child("scripted");
   ScriptedConfig& s = c.scripted;
-  s.strike_x = scripted.Number("strike_x", NumberRange::Closed(-3.0, 0.0), "m");
+  s.window = ParseStrikeWindow(scripted);
   s.swing_time = scripted.Number("swing_time", NumberRange::Positive(5.0), "s");
   s.follow_time = scripted.Number("follow_time", NumberRange::Positive(5.0), "s");
   s.target_depth = scripted.Number("target_depth", NumberRange::Closed(0.0, 1.37), "m");
@@ -162,7 +162,7 @@ void ScriptedStriker::Reference(std::size_t j, double t, double& q, double& qd, 
 void ScriptedStriker::BeginEpisode(const World& world, const InitialState& initial) {
   planned_ = false;
   HitRequest request;
-  request.strike_x = config_.strike_x;
+  request.window = config_.window;
   request.target.landing = {config_.target_depth, initial.skill.y_desired};
   request.target.face_tilt = config_.face_tilt;
   const auto n = static_cast<Eigen::Index>(ready_.size());

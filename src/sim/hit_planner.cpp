@@ -12,7 +12,7 @@ const char* ToString(HitPlanStatus status) {
     case HitPlanStatus::kPlanned:
       return "planned";
     case HitPlanStatus::kNoCrossing:
-      return "the ball does not cross strike_x after bouncing on the robot's half";
+      return "the ball does not enter the strike window after bouncing on the robot's half";
     case HitPlanStatus::kNoStroke:
       return "no racket speed lands the ball at the target depth";
     case HitPlanStatus::kOutOfReach:
@@ -23,6 +23,13 @@ const char* ToString(HitPlanStatus status) {
       return "the stroke needs a joint faster than max_velocity_fraction of its limit";
   }
   return "?";
+}
+
+StrikeWindow ParseStrikeWindow(const core::ConfigNode& section) {
+  StrikeWindow w;
+  w.far = section.Number("strike_x_far", core::NumberRange::Closed(-3.0, 0.0), "m");
+  w.near = section.Number("strike_x_near", core::NumberRange::Closed(w.far, 0.0), "m");
+  return w;
 }
 
 HitPlanner::HitPlanner(const physics::BallPredictor& predictor,
@@ -59,8 +66,8 @@ HitPlanStatus HitPlanner::Plan(const physics::BallState& ball, double t, const H
     if (!bounce) return HitPlanStatus::kNoCrossing;
     t_bounce = last_bounce_ = bounce->t;
   }
-  const auto crossing = predictor_.FirstCrossingX(prediction_, request.strike_x);
-  if (!crossing || crossing->t <= t_bounce) return HitPlanStatus::kNoCrossing;
+  const auto crossing = HittingPoint(t_bounce, request.window);
+  if (!crossing) return HitPlanStatus::kNoCrossing;
 
   const physics::BallState& at = crossing->state;
   const auto stroke =
@@ -94,6 +101,44 @@ HitPlanStatus HitPlanner::Plan(const physics::BallState& ball, double t, const H
   out.stroke = *stroke;
   out.racket = pose;
   return HitPlanStatus::kPlanned;
+}
+
+std::optional<physics::TrajectorySample> HitPlanner::HittingPoint(
+    double t_bounce, const StrikeWindow& window) const {
+  // The highest of: where the ball enters the window (crosses `near`), its apex inside it, and
+  // where it leaves (crosses `far`). Each is found exactly rather than on the 2 ms samples, so
+  // that the point moves smoothly from step to step as the prediction improves. All before the
+  // ball's next contact (a second bounce on the robot's half ends the rally).
+  double t_next = std::numeric_limits<double>::infinity();
+  for (const physics::ContactEvent& e : prediction_.events) {
+    if (e.t > t_bounce + 1e-9) {
+      t_next = e.t;
+      break;
+    }
+  }
+  std::optional<physics::TrajectorySample> best;
+  const auto consider = [&](const std::optional<physics::TrajectorySample>& s) {
+    if (!s || s->t <= t_bounce || s->t >= t_next) return;
+    const double x = s->state.p.x();
+    if (x > window.near + 1e-9 || x < window.far - 1e-9) return;
+    if (!best || s->state.p.z() > best->state.p.z()) best = s;
+  };
+  consider(predictor_.FirstCrossingX(prediction_, window.near));
+  consider(predictor_.FirstCrossingX(prediction_, window.far));
+  const auto& samples = prediction_.samples;
+  for (std::size_t k = 0; k + 1 < samples.size(); ++k) {
+    const physics::BallState& a = samples[k].state;
+    const physics::BallState& b = samples[k + 1].state;
+    if (samples[k].t <= t_bounce) continue;
+    if (a.p.x() < window.far || a.v.x() >= 0.0 || samples[k + 1].t >= t_next) break;
+    if (a.v.z() > 0.0 && b.v.z() <= 0.0) {
+      // vz linear between the samples: its zero.
+      const double t = samples[k].t + prediction_.sample_dt * a.v.z() / (a.v.z() - b.v.z());
+      if (const auto apex = predictor_.StateAt(prediction_, t)) consider({{t, *apex}});
+      break;
+    }
+  }
+  return best;
 }
 
 }  // namespace ace::sim

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include <Eigen/Geometry>
 
@@ -19,27 +20,57 @@ Eigen::Matrix3d FaceFrameHandleUp(const Eigen::Vector3d& normal) {
   return r;
 }
 
-namespace {
-
-// The face normal turned towards the aimed landing point and tilted up by `tilt`.
-Eigen::Vector3d FaceNormal(const BallState& ball, const StrikeTarget& target, double tilt) {
-  const Eigen::Vector2d aim = (target.landing - ball.p.head<2>()).normalized();
-  return {std::cos(tilt) * aim.x(), std::cos(tilt) * aim.y(), std::sin(tilt)};
-}
-
-}  // namespace
-
 StrikeSolver::StrikeSolver(const physics::BallPredictor& predictor,
                            physics::RacketContactModel& racket_model)
     : predictor_(predictor), racket_model_(racket_model) {}
 
-double StrikeSolver::LandingError(const BallState& ball, TableHalf striker,
-                                  const Eigen::Vector3d& normal, double speed, double depth,
-                                  BallState* after) {
-  const physics::RacketPose racket{FaceFrameHandleUp(normal), speed * normal};
-  const physics::ContactOutcome hit = racket_model_.Apply(ball.v, ball.w, racket);
+StrikeSolver::Face StrikeSolver::FaceFor(const BallState& ball, const StrikeTarget& target,
+                                         double tilt) {
+  const Eigen::Vector2d aim = (target.landing - ball.p.head<2>()).normalized();
+  return {aim, tilt, std::atan2(aim.y(), aim.x())};
+}
+
+Eigen::Vector3d StrikeSolver::AimedNormal(const BallState& ball, Face& face, double speed,
+                                          physics::ContactOutcome& hit) {
+  const double aimed = std::atan2(face.aim.y(), face.aim.x());
+  const double c = std::cos(face.tilt);
+  const double s = std::sin(face.tilt);
+  Eigen::Vector3d normal;
+  // The outgoing heading's error for a normal's heading; wrapped to (-pi, pi].
+  const auto heading_error = [&](double heading) {
+    normal = {c * std::cos(heading), c * std::sin(heading), s};
+    hit = racket_model_.Apply(ball.v, ball.w, {FaceFrameHandleUp(normal), speed * normal});
+    if (hit.v.head<2>().squaredNorm() < 1e-6) return 0.0;  // straight up: no heading to correct
+    return std::remainder(std::atan2(hit.v.y(), hit.v.x()) - aimed, 2.0 * std::numbers::pi);
+  };
+  // Secant steps from the last speed's heading; the first step assumes the outgoing heading
+  // turns with the normal's one for one (a racket fast against the ball).
+  double h0 = face.heading;
+  double e0 = heading_error(h0);
+  if (std::abs(e0) < kHeadingTolerance) return normal;
+  double h1 = h0 - e0;
+  double e1 = heading_error(h1);
+  for (int i = 1; i < kHeadingIterations && std::abs(e1) >= kHeadingTolerance; ++i) {
+    const double slope = std::abs(e1 - e0) > 1e-12 ? (e1 - e0) / (h1 - h0) : 1.0;
+    // A slope far from 1 or 2 (a still racket reflects, turning twice the normal's angle) is a
+    // step across a discontinuity in the model (the ball grazing the face): give up there.
+    if (slope < 0.2 || slope > 5.0) break;
+    h0 = h1;
+    e0 = e1;
+    h1 = h1 - e1 / slope;
+    e1 = heading_error(h1);
+  }
+  // Where the next speed starts; a correction that gave up starts it from the aim again.
+  face.heading = std::abs(e1) < kHeadingTolerance ? h1 : aimed;
+  return normal;
+}
+
+double StrikeSolver::LandingError(const BallState& ball, TableHalf striker, Face& face,
+                                  double speed, double depth, Stroke* stroke) {
+  physics::ContactOutcome hit;
+  const Eigen::Vector3d normal = AimedNormal(ball, face, speed, hit);
   const BallState out{ball.p, hit.v, hit.w};
-  if (after != nullptr) *after = out;
+  if (stroke != nullptr) *stroke = {normal, speed, out};
   if (predictor_.CheckStart(out)) return kLong;
   // The stroke's first contact decides: the far half's table (at some depth), the own half or
   // the net (short), the floor or nothing (long). The flight after it does not matter.
@@ -93,14 +124,14 @@ std::optional<Stroke> StrikeSolver::SolveQuickly(const BallState& ball, TableHal
 
 std::optional<Stroke> StrikeSolver::SolveNear(const BallState& ball, TableHalf striker,
                                               const StrikeTarget& target, const Stroke& hint) {
-  // The hint's tilt, turned towards the target from where this ball is.
-  const Eigen::Vector3d normal =
-      FaceNormal(ball, target, std::asin(std::clamp(hint.normal.z(), -1.0, 1.0)));
+  // The hint's tilt, aimed at the target from where this ball is; its heading to start from.
+  Face face = FaceFor(ball, target, std::asin(std::clamp(hint.normal.z(), -1.0, 1.0)));
+  face.heading = std::atan2(hint.normal.y(), hint.normal.x());  // corrected for a nearby ball
   const double depth = std::abs(target.landing.x());
   double lo = std::max(kMinSpeed, hint.racket_speed - kHintBracket);
   double hi = std::min(kMaxSpeed, hint.racket_speed + kHintBracket);
-  double f_lo = LandingError(ball, striker, normal, lo, depth, nullptr);
-  double f_hi = LandingError(ball, striker, normal, hi, depth, nullptr);
+  double f_lo = LandingError(ball, striker, face, lo, depth, nullptr);
+  double f_hi = LandingError(ball, striker, face, hi, depth, nullptr);
   // Short at lo, long at hi; otherwise the bracket walks towards the sign change, doubling.
   double width = hi - lo;
   for (int i = 0; i < kHintExpansions && !(f_lo < 0.0 && f_hi > 0.0); ++i) {
@@ -109,43 +140,42 @@ std::optional<Stroke> StrikeSolver::SolveNear(const BallState& ball, TableHalf s
       hi = lo;
       f_hi = f_lo;
       lo = std::max(kMinSpeed, lo - width);
-      f_lo = LandingError(ball, striker, normal, lo, depth, nullptr);
+      f_lo = LandingError(ball, striker, face, lo, depth, nullptr);
     } else if (f_hi <= 0.0 && hi < kMaxSpeed) {
       lo = hi;
       f_lo = f_hi;
       hi = std::min(kMaxSpeed, hi + width);
-      f_hi = LandingError(ball, striker, normal, hi, depth, nullptr);
+      f_hi = LandingError(ball, striker, face, hi, depth, nullptr);
     } else {
       break;
     }
   }
   if (!(f_lo < 0.0 && f_hi > 0.0)) return std::nullopt;
-  return Close(ball, striker, normal, depth, lo, hi, f_lo, f_hi);
+  return Close(ball, striker, face, depth, lo, hi, f_lo, f_hi);
 }
 
-std::optional<Stroke> StrikeSolver::Close(const BallState& ball, TableHalf striker,
-                                          const Eigen::Vector3d& normal, double depth, double lo,
-                                          double hi, double f_lo, double f_hi) {
+std::optional<Stroke> StrikeSolver::Close(const BallState& ball, TableHalf striker, Face face,
+                                          double depth, double lo, double hi, double f_lo,
+                                          double f_hi) {
   Stroke stroke;
-  stroke.normal = normal;
   double f = 1.0;
   int side = 0;  // which end stayed last time (Illinois: halve its value when it stays again)
   for (int i = 0; i < 40; ++i) {
     // Regula falsi between two landings; bisection while an end did not land (its error is a
     // marker, not a distance, and the error may jump between them).
     const bool landings = std::abs(f_lo) < kLandingBound && std::abs(f_hi) < kLandingBound;
-    stroke.racket_speed = landings ? (lo * f_hi - hi * f_lo) / (f_hi - f_lo) : 0.5 * (lo + hi);
-    f = LandingError(ball, striker, normal, stroke.racket_speed, depth, &stroke.after);
+    const double speed = landings ? (lo * f_hi - hi * f_lo) / (f_hi - f_lo) : 0.5 * (lo + hi);
+    f = LandingError(ball, striker, face, speed, depth, &stroke);
     if (std::abs(f) < kDepthTolerance || hi - lo < kSpeedTolerance) break;
     // Still no landing at either end this close: a jump (the net's edge), not a stroke.
     if (hi - lo < kJumpWidth && std::abs(f) >= kLandingBound) break;
     if (f < 0.0) {
-      lo = stroke.racket_speed;
+      lo = speed;
       f_lo = f;
       if (side == -1) f_hi *= 0.5;
       side = -1;
     } else {
-      hi = stroke.racket_speed;
+      hi = speed;
       f_hi = f;
       if (side == 1) f_lo *= 0.5;
       side = 1;
@@ -160,26 +190,23 @@ std::optional<Stroke> StrikeSolver::Close(const BallState& ball, TableHalf strik
 std::optional<Stroke> StrikeSolver::SolveAtTilt(const BallState& ball, TableHalf striker,
                                                 const StrikeTarget& target, double tilt,
                                                 bool regula_falsi) {
-  const Eigen::Vector3d normal = FaceNormal(ball, target, tilt);
+  Face face = FaceFor(ball, target, tilt);
   const double depth = std::abs(target.landing.x());
   double lo = kMinSpeed;
   double hi = kMaxSpeed;
-  const double f_lo = LandingError(ball, striker, normal, lo, depth, nullptr);
+  const double f_lo = LandingError(ball, striker, face, lo, depth, nullptr);
   if (f_lo > 0.0) return std::nullopt;
-  const double f_hi = LandingError(ball, striker, normal, hi, depth, nullptr);
+  const double f_hi = LandingError(ball, striker, face, hi, depth, nullptr);
   if (f_hi < 0.0) return std::nullopt;
-  if (regula_falsi) return Close(ball, striker, normal, depth, lo, hi, f_lo, f_hi);
+  if (regula_falsi) return Close(ball, striker, face, depth, lo, hi, f_lo, f_hi);
   for (int i = 0; i < 50 && hi - lo > kSpeedTolerance; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (LandingError(ball, striker, normal, mid, depth, nullptr) < 0.0 ? lo : hi) = mid;
+    (LandingError(ball, striker, face, mid, depth, nullptr) < 0.0 ? lo : hi) = mid;
   }
-  Stroke stroke;
-  stroke.normal = normal;
-  stroke.racket_speed = 0.5 * (lo + hi);
   // A bracket around a jump (the net's edge, the floor beyond a ball that clips the table's
   // end) closes without a landing there: no stroke at this tilt.
-  const double error =
-      LandingError(ball, striker, normal, stroke.racket_speed, depth, &stroke.after);
+  Stroke stroke;
+  const double error = LandingError(ball, striker, face, 0.5 * (lo + hi), depth, &stroke);
   if (std::abs(error) > kLandingCheck) return std::nullopt;
   return stroke;
 }

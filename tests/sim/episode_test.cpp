@@ -2,6 +2,7 @@
 // sensors' timing in the simulator, and reproducibility.
 #include "ace/sim/episode.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -199,6 +200,7 @@ TEST(ScriptedStriker, HitsMostBallsItPlansForAndReturnsMany) {
   sim::Simulator simulator = MakeSimulator(c);
   sim::ScriptedStriker striker(simulator.world(), c.sim.scripted);
   int planned = 0, planned_hits = 0, returned = 0;
+  std::vector<double> lateness;  // of the hit after the planned time [s]
   const auto episodes = SampleShots(c, simulator.world().predictor(), 40, 3);
   for (const InitialState& initial : episodes) {
     const EpisodeResult r = simulator.RunEpisode(initial, striker);
@@ -206,16 +208,24 @@ TEST(ScriptedStriker, HitsMostBallsItPlansForAndReturnsMany) {
       ++planned;
       planned_hits += r.hit.has_value();
       if (r.hit) {
-        EXPECT_NEAR(r.hit->t, striker.planned_hit_time(), 0.01);
+        lateness.push_back(r.hit->t - striker.planned_hit_time());
+        // The racket meets the ball off the face's centre where the swing lags (measured up
+        // to 16 ms; most within 2 ms).
+        EXPECT_NEAR(lateness.back(), 0.0, 0.02);
       }
     } else {
       EXPECT_STRNE(striker.plan_status(), "planned");
     }
     returned += r.outcome == Outcome::kHitReturned;
   }
-  EXPECT_GE(planned, 16);
-  EXPECT_GE(planned_hits, planned * 8 / 10);
-  EXPECT_GE(returned, planned / 2);
+  ASSERT_FALSE(lateness.empty());
+  std::nth_element(lateness.begin(), lateness.begin() + lateness.size() / 2, lateness.end());
+  EXPECT_LT(std::abs(lateness[lateness.size() / 2]), 0.002);
+  // Measured: 27 of 40 planned, 26 hit, 25 returned (before the strike window and the aimed
+  // heading: 19 hit, 19 returned).
+  EXPECT_GE(planned, 24);
+  EXPECT_GE(planned_hits, planned * 9 / 10);
+  EXPECT_GE(returned, planned * 8 / 10);
 }
 
 // Collects what the simulator reports.

@@ -1,8 +1,11 @@
 // The hit planner (the scripted robot's and the striker's) and the stroke search it uses: a
-// hinted search lands where the full one does, the joints' velocities are checked and weighed
-// by their limits, and a ball past its bounce is planned for when the caller says so.
+// hinted search lands where the full one does, the ball leaves the face heading for the target
+// and lands beside it, the hitting point is the highest in the strike window, the joints'
+// velocities are checked and weighed by their limits, and a ball past its bounce is planned for
+// when the caller says so.
 #include "ace/sim/hit_planner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -27,17 +30,105 @@ struct HitFixture {
   std::vector<sim::InitialState> Shots(std::size_t n, std::uint64_t seed_value) const {
     return SampleShots(c, world.predictor(), n, seed_value);
   }
-  // |x| of the first contact after the stroke, NaN when it is not the far half's table.
-  double LandingDepth(const sim::Stroke& stroke) const {
+  // The first contact after the stroke when it is the far half's table.
+  std::optional<Eigen::Vector3d> Landing(const sim::Stroke& stroke) const {
     physics::BallState state = stroke.after;
     double t = 0.0;
     std::optional<physics::ContactEvent> contact;
     world.predictor().AdvanceToContact(state, t, 2.0, contact);
     if (!contact || contact->surface != physics::ContactSurface::kTable || contact->p.x() < 0.0)
-      return std::nan("");
-    return contact->p.x();
+      return std::nullopt;
+    return contact->p;
+  }
+  // |x| of that contact, NaN without one.
+  double LandingDepth(const sim::Stroke& stroke) const {
+    const auto p = Landing(stroke);
+    return p ? p->x() : std::nan("");
   }
 };
+
+TEST(StrikeSolver, TheBallLeavesTheFaceHeadingForTheTargetAndLandsBesideIt) {
+  HitFixture f;
+  sim::StrikeSolver solver(f.world.predictor(), f.world.racket_model());
+  std::vector<double> side;  // |landing y - y_desired| [m]
+  for (const sim::InitialState& initial : f.Shots(40, 5)) {
+    sim::HitPlan plan;
+    sim::HitRequest request;
+    request.target.landing = {0.9, initial.skill.y_desired};
+    request.target.face_tilt = 0.17;
+    if (f.planner.Plan(initial.shot.State(), 0.0, request, f.seed, plan) !=
+        sim::HitPlanStatus::kPlanned) {
+      continue;
+    }
+    const sim::Stroke& stroke = plan.stroke;
+    const Eigen::Vector2d aim =
+        (request.target.landing - plan.racket.translation().head<2>()).normalized();
+    const Eigen::Vector2d heading = stroke.after.v.head<2>().normalized();
+    // The ball's heading, not the normal's, points at the target (to the secant's 1 mrad; the
+    // racket's translation is the ball's minus a bit along the normal, hence the slack).
+    EXPECT_LT(std::abs(aim.x() * heading.y() - aim.y() * heading.x()), 0.02);
+    const auto landing = f.Landing(stroke);
+    ASSERT_TRUE(landing.has_value());
+    EXPECT_NEAR(landing->x(), 0.9, sim::StrikeSolver::kLandingCheck);
+    side.push_back(std::abs(landing->y() - initial.skill.y_desired));
+  }
+  ASSERT_GE(side.size(), 20u);
+  // Only the flight's own curve (the spin's Magnus force, not corrected for) is left: over 158
+  // plans of 200 shots, median 6.6 cm, 90th percentile 20 cm, at most 31 cm.
+  std::sort(side.begin(), side.end());
+  EXPECT_LT(side[side.size() / 2], 0.1);
+  EXPECT_LT(side.back(), 0.35);
+}
+
+TEST(HitPlanner, MeetsTheBallWhereItIsHighestInTheStrikeWindow) {
+  HitFixture f;
+  int checked = 0, apex = 0;
+  for (const sim::InitialState& initial : f.Shots(30, 3)) {
+    sim::HitRequest request;
+    request.target.landing = {0.9, 0.0};
+    sim::HitPlan plan;
+    if (f.planner.Plan(initial.shot.State(), 0.0, request, f.seed, plan) !=
+        sim::HitPlanStatus::kPlanned) {
+      continue;
+    }
+    // The ball at the hit: inside the window, no lower than anywhere else in it between the
+    // bounce and the next contact.
+    physics::Trajectory flight;
+    f.world.predictor().Predict(initial.shot.State(), 0.0, 3.0, 0.001, flight);
+    const auto at = f.world.predictor().StateAt(flight, plan.t_hit);
+    ASSERT_TRUE(at.has_value());
+    EXPECT_LE(at->p.x(), request.window.near + 1e-6);
+    EXPECT_GE(at->p.x(), request.window.far - 1e-6);
+    double t_next = 1e9;
+    for (const physics::ContactEvent& e : flight.events)
+      if (e.t > plan.t_bounce + 1e-6 && t_next == 1e9) t_next = e.t;
+    for (const physics::TrajectorySample& s : flight.samples) {
+      if (s.t <= plan.t_bounce || s.t >= t_next) continue;
+      if (s.state.p.x() > request.window.near || s.state.p.x() < request.window.far) continue;
+      EXPECT_LE(s.state.p.z(), at->p.z() + 1e-4) << s.t << " vs the hit at " << plan.t_hit;
+    }
+    apex += std::abs(at->v.z()) < 0.05;
+    ++checked;
+  }
+  EXPECT_GE(checked, 15);
+  EXPECT_GE(apex, 1);  // some at their apex, the others where they enter or leave the window
+  // A fixed plane (near == far) is a plain crossing.
+  sim::HitRequest plane;
+  plane.window = {-1.5, -1.5};
+  plane.target.landing = {0.9, 0.0};
+  int crossings = 0;
+  for (const sim::InitialState& initial : f.Shots(10, 3)) {
+    sim::HitPlan plan;
+    if (f.planner.Plan(initial.shot.State(), 0.0, plane, f.seed, plan) ==
+        sim::HitPlanStatus::kPlanned) {
+      physics::Trajectory flight;
+      f.world.predictor().Predict(initial.shot.State(), 0.0, 3.0, 0.001, flight);
+      EXPECT_NEAR(f.world.predictor().StateAt(flight, plan.t_hit)->p.x(), -1.5, 1e-4);
+      ++crossings;
+    }
+  }
+  EXPECT_GE(crossings, 3);
+}
 
 TEST(StrikeSolver, TheQuickSearchLandsAtTheTargetDepthAsTheFullSearchDoes) {
   HitFixture f;
@@ -151,7 +242,14 @@ TEST(HitPlanner, PlansForABallPastItsBounceWhenTold) {
     const auto after = f.world.predictor().StateAt(flight, t);
     ASSERT_TRUE(after.has_value());
     sim::HitPlan plan;
-    EXPECT_EQ(f.planner.Plan(*after, t, request, before.q, plan), sim::HitPlanStatus::kNoCrossing);
+    // Untold, the planner looks for a bounce in the prediction: a second one on the robot's
+    // half (a short ball) or none.
+    const sim::HitPlanStatus untold = f.planner.Plan(*after, t, request, before.q, plan);
+    if (untold == sim::HitPlanStatus::kPlanned) {
+      EXPECT_GT(plan.t_bounce, t);
+    } else {
+      EXPECT_EQ(untold, sim::HitPlanStatus::kNoCrossing);
+    }
     request.bounced_at = before.t_bounce;
     ASSERT_EQ(f.planner.Plan(*after, t, request, before.q, plan), sim::HitPlanStatus::kPlanned);
     request.bounced_at = std::numeric_limits<double>::quiet_NaN();

@@ -95,6 +95,12 @@ TEST(SimCli, RunAndStatsRefuseBadArguments) {
   const ToolResult horizon = RunTool(Datasets() + "--set policy.period=0.05 config check");
   EXPECT_EQ(horizon.status, 2);
   EXPECT_THAT(horizon.err, ::testing::HasSubstr("policy.period"));
+  // A strike window's near plane beyond its far one: the key, and the range it must be in.
+  const ToolResult window =
+      RunTool(Datasets() + "--set policy.striker.strike_x_near=-2.5 config check");
+  EXPECT_EQ(window.status, 2);
+  EXPECT_THAT(window.err, ::testing::HasSubstr("policy.striker.strike_x_near"));
+  EXPECT_THAT(window.err, ::testing::HasSubstr("[-2.1, 0]"));
 }
 
 TEST(SimCli, MissingDatasetIsAConfigurationError) {

@@ -28,7 +28,7 @@ namespace ace::policy {
 
 // The `policy.striker` section.
 struct StrikerConfig {
-  double strike_x = -1.5;                  // the strike plane x = strike_x [m]
+  sim::StrikeWindow window;                // where it meets the ball (sim::HitPlanner)
   double target_depth = 0.9;               // aimed landing |x| on the opponent's half [m]
   double face_tilt = 0.17453292519943295;  // face normal above the horizontal, 10 deg [rad]
   double swing_time = 1.0;                 // the swing begins at most this long before the hit [s]

@@ -58,9 +58,9 @@ struct RewardParams {
   double spin_scale = 100.0;          // ball-frame w_y that makes the spin term 1 [rad/s]
 };
 
-// The scripted robot: strikes at the plane x = strike_x after the ball's bounce on its half.
+// The scripted robot: strikes in the window (HitPlanner) after the ball's bounce on its half.
 struct ScriptedConfig {
-  double strike_x = -1.5;     // [m]
+  StrikeWindow window;
   double swing_time = 0.3;    // from the ready pose to the hit [s]
   double follow_time = 0.15;  // from the hit to rest [s]
   double target_depth = 0.9;  // aimed landing |x| on the opponent's half [m]
@@ -150,9 +150,9 @@ class ScriptedStriker : public RobotController {
   void Command(double t, std::span<robot::JointCommand> out) override;
 
   bool planned() const { return planned_; }
-  // The planned hit time; NaN without a plan.
   // "planned", or why the last episode has no plan.
   const char* plan_status() const { return status_; }
+  // The planned hit time; NaN without a plan.
   double planned_hit_time() const {
     return planned_ ? t_hit_ : std::numeric_limits<double>::quiet_NaN();
   }

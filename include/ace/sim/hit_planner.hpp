@@ -1,5 +1,5 @@
-// The joint state that strikes a predicted ball: where it first crosses a strike plane after its
-// bounce on the robot's half, the stroke that lands it at a target (StrikeSolver), the racket
+// The joint state that strikes a predicted ball: where it is highest in the strike window after
+// its bounce on the robot's half, the stroke that lands it at a target (StrikeSolver), the racket
 // pose there by inverse kinematics, and the joint velocities that give the racket the stroke's
 // velocity. The scripted robot plans its swing from it once per episode; the model-based striker
 // (policy module) re-plans it every policy step from the tracker's estimate.
@@ -9,6 +9,7 @@
 #include <limits>
 #include <optional>
 
+#include "ace/core/config.hpp"
 #include "ace/physics/predictor.hpp"
 #include "ace/robot/collision.hpp"
 #include "ace/robot/kinematics.hpp"
@@ -19,7 +20,7 @@ namespace ace::sim {
 
 enum class HitPlanStatus : int {
   kPlanned = 0,
-  kNoCrossing,  // the ball does not cross the strike plane after bouncing on the robot's half
+  kNoCrossing,  // the ball does not enter the strike window after bouncing on the robot's half
   kNoStroke,    // no racket speed at any tilt lands the ball at the target depth
   kOutOfReach,  // the inverse kinematics does not reach the hitting pose within the limits
   kCollides,    // the hitting pose comes closer than the margin to the robot or the court
@@ -28,8 +29,18 @@ enum class HitPlanStatus : int {
 inline constexpr int kHitPlanStatusCount = 6;
 const char* ToString(HitPlanStatus status);
 
+// Where the robot meets the ball: after its bounce on the robot's half, where the ball is highest
+// while between the planes x = far and x = near (the apex when it is inside: the most room above
+// the net, the slowest vertical motion); far == near is a fixed strike plane.
+struct StrikeWindow {
+  double near = -1.3;  // [m]
+  double far = -2.1;   // [m], <= near
+};
+// strike_x_near and strike_x_far of a robot's section.
+StrikeWindow ParseStrikeWindow(const core::ConfigNode& section);
+
 struct HitPlan {
-  double t_hit = 0.0;     // when the ball crosses the strike plane [s]
+  double t_hit = 0.0;     // when the ball is at the hitting point [s]
   double t_bounce = 0.0;  // its bounce on the robot's half before (predicted, or as requested)
   Stroke stroke;
   Eigen::Isometry3d racket = Eigen::Isometry3d::Identity();  // the racket pose at the hit
@@ -38,7 +49,7 @@ struct HitPlan {
 };
 
 struct HitRequest {
-  double strike_x = -1.5;  // the strike plane x = strike_x [m]
+  StrikeWindow window;
   StrikeTarget target;
   double horizon = 3.0;  // predicted flight looked at [s]
   // The ball has bounced on the robot's half already, at this time [s] (NaN: not yet, the
@@ -77,6 +88,11 @@ class HitPlanner {
   double last_bounce() const { return last_bounce_; }
 
  private:
+  // Where the predicted ball is highest in the window after t_bounce (a fixed plane: where it
+  // crosses it).
+  std::optional<physics::TrajectorySample> HittingPoint(double t_bounce,
+                                                        const StrikeWindow& window) const;
+
   const physics::BallPredictor& predictor_;
   StrikeSolver solver_;
   const robot::RobotKinematics& kinematics_;

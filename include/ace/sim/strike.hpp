@@ -1,8 +1,9 @@
 // A stroke found by search on the ball models: for a ball at the hitting point, the racket face
-// turned towards an aimed point on the far half and tilted up by the preferred angle (or the
-// nearest tilt, in 10 degree steps, that works), and the racket speed along the face normal
-// that lands the ball at the aimed depth (bisection on the predicted landing). The demo's players
-// and the simulator's scripted robot strike this way; it is a model-based baseline, not the policy.
+// tilted up by the preferred angle (or the nearest tilt, in 10 degree steps, that works) and
+// turned so that the ball leaves it heading for an aimed point on the far half, and the racket
+// speed along the face normal that lands the ball at the aimed depth (a root search on the
+// predicted landing). The demo's players, the simulator's scripted robot and the model-based
+// striker (policy module) strike this way.
 #pragma once
 
 #include <optional>
@@ -42,6 +43,10 @@ class StrikeSolver {
   static constexpr double kSpeedTolerance = 1e-4;  // [m/s]
   // A stroke whose landing is further than this from the target depth is none [m].
   static constexpr double kLandingCheck = 0.01;
+  // The face's heading is corrected until the ball leaves it within kHeadingTolerance of the
+  // aimed heading, by at most kHeadingIterations secant steps [rad].
+  static constexpr double kHeadingTolerance = 1e-3;
+  static constexpr int kHeadingIterations = 4;
   static constexpr double kHorizon = 2.0;  // predicted flight after the stroke [s]
 
   // The stroke by `striker` (the half the ball is on) that lands `ball` at the target's depth
@@ -79,6 +84,15 @@ class StrikeSolver {
   static constexpr double kDepthTolerance = 1e-4;  // [m]
 
  private:
+  // The face searched: tilted up by `tilt`, turned so that the ball heads along `aim` (the
+  // horizontal unit vector from the ball to the aimed point). `heading` is the normal's heading
+  // last found for that (the aim's to begin with): each speed's correction starts from it.
+  struct Face {
+    Eigen::Vector2d aim = Eigen::Vector2d::UnitX();
+    double tilt = 0.0;
+    double heading = 0.0;  // [rad]
+  };
+  static Face FaceFor(const physics::BallState& ball, const StrikeTarget& target, double tilt);
   std::optional<Stroke> SolveAtTilt(const physics::BallState& ball, physics::TableHalf striker,
                                     const StrikeTarget& target, double tilt,
                                     bool regula_falsi = false);
@@ -86,14 +100,18 @@ class StrikeSolver {
                                   const StrikeTarget& target, const Stroke& hint);
   // Closes the bracket [lo, hi] (short at lo, long at hi) by regula falsi; nullopt when it
   // closes on a jump rather than a landing within kLandingCheck.
-  std::optional<Stroke> Close(const physics::BallState& ball, physics::TableHalf striker,
-                              const Eigen::Vector3d& normal, double depth, double lo, double hi,
-                              double f_lo, double f_hi);
+  std::optional<Stroke> Close(const physics::BallState& ball, physics::TableHalf striker, Face face,
+                              double depth, double lo, double hi, double f_lo, double f_hi);
+  // The normal of `face` at racket speed `speed`, its heading corrected so that the ball leaves
+  // heading along face.aim (the rubber's grip and the spin turn it off the normal's heading);
+  // the contact's outcome in `hit`.
+  Eigen::Vector3d AimedNormal(const physics::BallState& ball, Face& face, double speed,
+                              physics::ContactOutcome& hit);
   // Landing depth error for a racket speed [m]: |x| - depth for a landing on the far half
   // (within +-kLandingBound), kShort for the net or the own half, kLong for no landing there.
-  double LandingError(const physics::BallState& ball, physics::TableHalf striker,
-                      const Eigen::Vector3d& normal, double speed, double depth,
-                      physics::BallState* after);
+  // `stroke`, when given, gets the stroke (normal, speed, the ball after it).
+  double LandingError(const physics::BallState& ball, physics::TableHalf striker, Face& face,
+                      double speed, double depth, Stroke* stroke);
 
   const physics::BallPredictor& predictor_;
   physics::RacketContactModel& racket_model_;
