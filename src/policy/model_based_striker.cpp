@@ -87,7 +87,7 @@ std::optional<sim::HitPlanStatus> ModelBasedStriker::Observe(double t,
   request.target.landing = {config_.target_depth, y_desired};
   request.target.face_tilt = config_.face_tilt;
   request.max_velocity_fraction = config_.max_velocity_fraction;
-  // The crossing comes within a flight across the table: no need to look further.
+  // The hitting point comes within a flight across the table: no need to look further.
   request.horizon = kPredictionHorizon;
   request.quick_search = true;
   // Once the predicted bounce is past, the prediction starts after it.

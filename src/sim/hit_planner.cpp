@@ -105,10 +105,11 @@ HitPlanStatus HitPlanner::Plan(const physics::BallState& ball, double t, const H
 
 std::optional<physics::TrajectorySample> HitPlanner::HittingPoint(
     double t_bounce, const StrikeWindow& window) const {
-  // The highest of: where the ball enters the window (crosses `near`), its apex inside it, and
-  // where it leaves (crosses `far`). Each is found exactly rather than on the 2 ms samples, so
-  // that the point moves smoothly from step to step as the prediction improves. All before the
-  // ball's next contact (a second bounce on the robot's half ends the rally).
+  // The highest of: where the ball enters the window (crosses `near`; or the prediction's first
+  // sample, for a ball already inside), its apex inside it, and where it leaves (crosses `far`).
+  // The crossings and the apex are found exactly rather than on the 2 ms samples, so that the
+  // point moves smoothly from step to step as the prediction improves. All before the ball's
+  // next contact (a second bounce on the robot's half ends the rally).
   double t_next = std::numeric_limits<double>::infinity();
   for (const physics::ContactEvent& e : prediction_.events) {
     if (e.t > t_bounce + 1e-9) {
@@ -117,24 +118,30 @@ std::optional<physics::TrajectorySample> HitPlanner::HittingPoint(
     }
   }
   std::optional<physics::TrajectorySample> best;
-  const auto consider = [&](const std::optional<physics::TrajectorySample>& s) {
+  // `on_plane`: a crossing, on its plane by construction (its bisection ends a hair past it).
+  const auto consider = [&](const std::optional<physics::TrajectorySample>& s, bool on_plane) {
     if (!s || s->t <= t_bounce || s->t >= t_next) return;
     const double x = s->state.p.x();
-    if (x > window.near + 1e-9 || x < window.far - 1e-9) return;
+    if (!on_plane && (x > window.near || x < window.far)) return;
     if (!best || s->state.p.z() > best->state.p.z()) best = s;
   };
-  consider(predictor_.FirstCrossingX(prediction_, window.near));
-  consider(predictor_.FirstCrossingX(prediction_, window.far));
+  consider(predictor_.FirstCrossingX(prediction_, window.near), true);
+  consider(predictor_.FirstCrossingX(prediction_, window.far), true);
   const auto& samples = prediction_.samples;
+  bool inside = false;  // a sample in the window seen
   for (std::size_t k = 0; k + 1 < samples.size(); ++k) {
     const physics::BallState& a = samples[k].state;
     const physics::BallState& b = samples[k + 1].state;
     if (samples[k].t <= t_bounce) continue;
     if (a.p.x() < window.far || a.v.x() >= 0.0 || samples[k + 1].t >= t_next) break;
+    if (!inside && a.p.x() <= window.near) {
+      inside = true;
+      consider(samples[k], false);
+    }
     if (a.v.z() > 0.0 && b.v.z() <= 0.0) {
       // vz linear between the samples: its zero.
       const double t = samples[k].t + prediction_.sample_dt * a.v.z() / (a.v.z() - b.v.z());
-      if (const auto apex = predictor_.StateAt(prediction_, t)) consider({{t, *apex}});
+      if (const auto apex = predictor_.StateAt(prediction_, t)) consider({{t, *apex}}, false);
       break;
     }
   }

@@ -43,25 +43,42 @@ Eigen::Vector3d StrikeSolver::AimedNormal(const BallState& ball, Face& face, dou
     if (hit.v.head<2>().squaredNorm() < 1e-6) return 0.0;  // straight up: no heading to correct
     return std::remainder(std::atan2(hit.v.y(), hit.v.x()) - aimed, 2.0 * std::numbers::pi);
   };
+  // The normal's heading stays within kMaxHeadingTurn of the aim's.
+  const auto clamp = [&](double heading) {
+    return aimed + std::clamp(std::remainder(heading - aimed, 2.0 * std::numbers::pi),
+                              -kMaxHeadingTurn, kMaxHeadingTurn);
+  };
   // Secant steps from the last speed's heading; the first step assumes the outgoing heading
   // turns with the normal's one for one (a racket fast against the ball).
-  double h0 = face.heading;
+  double h0 = clamp(face.heading);
   double e0 = heading_error(h0);
   if (std::abs(e0) < kHeadingTolerance) return normal;
-  double h1 = h0 - e0;
+  double best_h = h0;
+  double best_e = e0;
+  double h1 = clamp(h0 - e0);
   double e1 = heading_error(h1);
   for (int i = 1; i < kHeadingIterations && std::abs(e1) >= kHeadingTolerance; ++i) {
-    const double slope = std::abs(e1 - e0) > 1e-12 ? (e1 - e0) / (h1 - h0) : 1.0;
+    if (std::abs(e1) < std::abs(best_e)) {
+      best_h = h1;
+      best_e = e1;
+    }
+    const double slope = std::abs(h1 - h0) > 1e-12 ? (e1 - e0) / (h1 - h0) : 1.0;
     // A slope far from 1 or 2 (a still racket reflects, turning twice the normal's angle) is a
     // step across a discontinuity in the model (the ball grazing the face): give up there.
     if (slope < 0.2 || slope > 5.0) break;
     h0 = h1;
     e0 = e1;
-    h1 = h1 - e1 / slope;
+    h1 = clamp(h1 - e1 / slope);
     e1 = heading_error(h1);
   }
-  // Where the next speed starts; a correction that gave up starts it from the aim again.
-  face.heading = std::abs(e1) < kHeadingTolerance ? h1 : aimed;
+  if (std::abs(e1) < kHeadingTolerance) {
+    face.heading = h1;  // where the next speed starts
+    return normal;
+  }
+  // Gave up: the best heading seen (normal and hit again for it); the next speed starts from the
+  // aim again.
+  if (std::abs(e1) > std::abs(best_e)) heading_error(best_h);
+  face.heading = aimed;
   return normal;
 }
 

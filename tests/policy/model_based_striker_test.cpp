@@ -153,8 +153,7 @@ TEST(ModelBasedStriker, BringsTheJointsToTheHittingStateThroughThePlanner) {
   // than half: the limits need the longer swing). The two others (4 and 35 cm off) are hits at
   // the strike window's far edge, a fast ball still rising there: the joints do not get there
   // from the ready pose in time, and the closed loop's re-planning (below) does what it can.
-  // The sanitizer build plays the first shots only (test_scale.hpp): every one it reaches
-  // must be reached well.
+  // The sanitizer build plays the first shots only (test_scale.hpp), with the same rule.
   EXPECT_GE(planned, kSweepDivisor == 1 ? 5 : 0);
   EXPECT_GE(reached, planned * 3 / 4);
 }

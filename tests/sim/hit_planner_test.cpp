@@ -49,7 +49,6 @@ struct HitFixture {
 
 TEST(StrikeSolver, TheBallLeavesTheFaceHeadingForTheTargetAndLandsBesideIt) {
   HitFixture f;
-  sim::StrikeSolver solver(f.world.predictor(), f.world.racket_model());
   std::vector<double> side;  // |landing y - y_desired| [m]
   for (const sim::InitialState& initial : f.Shots(40, 5)) {
     sim::HitPlan plan;
@@ -73,8 +72,9 @@ TEST(StrikeSolver, TheBallLeavesTheFaceHeadingForTheTargetAndLandsBesideIt) {
     side.push_back(std::abs(landing->y() - initial.skill.y_desired));
   }
   ASSERT_GE(side.size(), 20u);
-  // Only the flight's own curve (the spin's Magnus force, not corrected for) is left: over 158
-  // plans of 200 shots, median 6.6 cm, 90th percentile 20 cm, at most 31 cm.
+  // Only the flight's own curve (the spin's Magnus force, not corrected for) is left. Measured
+  // with 200 shots instead of 40 (158 plans): median 6.6 cm, 90th percentile 20 cm, at most
+  // 31 cm.
   std::sort(side.begin(), side.end());
   EXPECT_LT(side[side.size() / 2], 0.1);
   EXPECT_LT(side.back(), 0.35);
@@ -112,22 +112,35 @@ TEST(HitPlanner, MeetsTheBallWhereItIsHighestInTheStrikeWindow) {
   }
   EXPECT_GE(checked, 15);
   EXPECT_GE(apex, 1);  // some at their apex, the others where they enter or leave the window
-  // A fixed plane (near == far) is a plain crossing.
-  sim::HitRequest plane;
-  plane.window = {-1.5, -1.5};
-  plane.target.landing = {0.9, 0.0};
-  int crossings = 0;
-  for (const sim::InitialState& initial : f.Shots(10, 3)) {
-    sim::HitPlan plan;
-    if (f.planner.Plan(initial.shot.State(), 0.0, plane, f.seed, plan) ==
-        sim::HitPlanStatus::kPlanned) {
+  // A fixed plane (near == far), at the window's edges too: every ball that crosses it between
+  // its bounce and its next contact has a hitting point there, exactly on the plane.
+  for (const double x : {-1.5, -1.3, -2.1}) {
+    sim::HitRequest plane;
+    plane.window = {x, x};
+    plane.target.landing = {0.9, 0.0};
+    int crossings = 0, planned = 0;
+    for (const sim::InitialState& initial : f.Shots(20, 3)) {
       physics::Trajectory flight;
       f.world.predictor().Predict(initial.shot.State(), 0.0, 3.0, 0.001, flight);
-      EXPECT_NEAR(f.world.predictor().StateAt(flight, plan.t_hit)->p.x(), -1.5, 1e-4);
-      ++crossings;
+      const auto bounce = f.world.predictor().Landing(flight, physics::TableHalf::kRobot);
+      const auto crossing = f.world.predictor().FirstCrossingX(flight, x);
+      double t_next = 1e9;
+      for (const physics::ContactEvent& e : flight.events)
+        if (bounce && e.t > bounce->t + 1e-6 && t_next == 1e9) t_next = e.t;
+      const bool crosses = bounce && crossing && crossing->t > bounce->t && crossing->t < t_next;
+      sim::HitPlan plan;
+      const sim::HitPlanStatus status =
+          f.planner.Plan(initial.shot.State(), 0.0, plane, f.seed, plan);
+      EXPECT_EQ(status != sim::HitPlanStatus::kNoCrossing, crosses) << x;
+      crossings += crosses;
+      if (status == sim::HitPlanStatus::kPlanned) {
+        EXPECT_NEAR(f.world.predictor().StateAt(flight, plan.t_hit)->p.x(), x, 1e-4);
+        ++planned;
+      }
     }
+    EXPECT_GE(crossings, 10) << x;
+    EXPECT_GE(planned, 3) << x;
   }
-  EXPECT_GE(crossings, 3);
 }
 
 TEST(StrikeSolver, TheQuickSearchLandsAtTheTargetDepthAsTheFullSearchDoes) {

@@ -1,7 +1,7 @@
 // The model-based striker (issue 9, deliverable 3): the baseline every learned policy must beat,
 // with no learning in it. Every policy step it re-plans the hit from the tracker's estimate
-// (sim::HitPlanner: the hitting point where the predicted ball crosses the strike plane after
-// its bounce, the stroke that lands it at (target_depth, y_desired), the joint state there by
+// (sim::HitPlanner: the hitting point where the predicted ball is highest in the strike window
+// after its bounce, the stroke that lands it at (target_depth, y_desired), the joint state there by
 // inverse kinematics), and expresses the way there as the policy's action: each joint's
 // reference one horizon ahead, pulled into the joint's feasible region F and through the
 // mapper's inverse, so that the step planner's QP does the rest within every limit.
@@ -77,7 +77,7 @@ class ModelBasedStriker {
   // `start` (each joint's commanded state at t). Does not allocate.
   void Act(double t, std::span<const control::JointSample> start, std::span<double> action);
 
-  // How far ahead Observe() looks for the crossing [s].
+  // How far ahead Observe() looks for the hitting point [s].
   static constexpr double kPredictionHorizon = 1.5;
 
   StrikerPhase phase(double t) const;

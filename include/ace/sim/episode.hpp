@@ -136,7 +136,7 @@ class HoldController : public RobotController {
 };
 
 // A model-based swing planned once per episode from the true initial state (it sees the truth,
-// not the sensors): the hitting point where the predicted ball crosses strike_x after its bounce,
+// not the sensors): the hitting point in the strike window after its bounce,
 // the stroke from StrikeSolver aimed at (target_depth, y_desired), the racket pose there by
 // inverse kinematics from the ready pose, the joint velocities for the racket's velocity by the
 // Jacobian's pseudo-inverse, and per joint a quintic from rest to that state and one back to

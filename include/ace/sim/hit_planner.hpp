@@ -53,7 +53,7 @@ struct HitRequest {
   StrikeTarget target;
   double horizon = 3.0;  // predicted flight looked at [s]
   // The ball has bounced on the robot's half already, at this time [s] (NaN: not yet, the
-  // prediction must have the bounce before the crossing).
+  // prediction must have the bounce before the hitting point).
   double bounced_at = std::numeric_limits<double>::quiet_NaN();
   // The stroke by StrikeSolver::SolveQuickly (from the hint Plan() is given) rather than
   // Solve() (the scripted robot's).

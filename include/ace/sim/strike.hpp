@@ -47,6 +47,7 @@ class StrikeSolver {
   // aimed heading, by at most kHeadingIterations secant steps [rad].
   static constexpr double kHeadingTolerance = 1e-3;
   static constexpr int kHeadingIterations = 4;
+  static constexpr double kMaxHeadingTurn = 0.5235987755982988;  // 30 degrees off the aim's
   static constexpr double kHorizon = 2.0;  // predicted flight after the stroke [s]
 
   // The stroke by `striker` (the half the ball is on) that lands `ball` at the target's depth
