@@ -14,6 +14,7 @@
 #include <Eigen/QR>
 
 #include "sim_test_config.hpp"
+#include "test_scale.hpp"
 
 namespace ace::test {
 namespace {
@@ -50,7 +51,8 @@ struct HitFixture {
 TEST(StrikeSolver, TheBallLeavesTheFaceHeadingForTheTargetAndLandsBesideIt) {
   HitFixture f;
   std::vector<double> side;  // |landing y - y_desired| [m]
-  for (const sim::InitialState& initial : f.Shots(40, 5)) {
+  // The sanitizer build plays a tenth of the shots (test_scale.hpp).
+  for (const sim::InitialState& initial : f.Shots(40 / kSweepDivisor, 5)) {
     sim::HitPlan plan;
     sim::HitRequest request;
     request.target.landing = {0.9, initial.skill.y_desired};
@@ -71,7 +73,7 @@ TEST(StrikeSolver, TheBallLeavesTheFaceHeadingForTheTargetAndLandsBesideIt) {
     EXPECT_NEAR(landing->x(), 0.9, sim::StrikeSolver::kLandingCheck);
     side.push_back(std::abs(landing->y() - initial.skill.y_desired));
   }
-  ASSERT_GE(side.size(), 20u);
+  ASSERT_GE(side.size(), static_cast<std::size_t>(20 / kSweepDivisor));
   // Only the flight's own curve (the spin's Magnus force, not corrected for) is left. Measured
   // with 200 shots instead of 40 (158 plans): median 6.6 cm, 90th percentile 20 cm, at most
   // 31 cm.
@@ -83,7 +85,7 @@ TEST(StrikeSolver, TheBallLeavesTheFaceHeadingForTheTargetAndLandsBesideIt) {
 TEST(HitPlanner, MeetsTheBallWhereItIsHighestInTheStrikeWindow) {
   HitFixture f;
   int checked = 0, apex = 0;
-  for (const sim::InitialState& initial : f.Shots(30, 3)) {
+  for (const sim::InitialState& initial : f.Shots(30 / kSweepDivisor, 3)) {
     sim::HitRequest request;
     request.target.landing = {0.9, 0.0};
     sim::HitPlan plan;
@@ -110,8 +112,9 @@ TEST(HitPlanner, MeetsTheBallWhereItIsHighestInTheStrikeWindow) {
     apex += std::abs(at->v.z()) < 0.05;
     ++checked;
   }
-  EXPECT_GE(checked, 15);
-  EXPECT_GE(apex, 1);  // some at their apex, the others where they enter or leave the window
+  EXPECT_GE(checked, 15 / kSweepDivisor);
+  // Some at their apex, the others where they enter or leave the window.
+  EXPECT_GE(apex, kSweepDivisor == 1 ? 1 : 0);
   // A fixed plane (near == far), at the window's edges too: every ball that crosses it between
   // its bounce and its next contact has a hitting point there, exactly on the plane.
   for (const double x : {-1.5, -1.3, -2.1}) {
@@ -119,7 +122,7 @@ TEST(HitPlanner, MeetsTheBallWhereItIsHighestInTheStrikeWindow) {
     plane.window = {x, x};
     plane.target.landing = {0.9, 0.0};
     int crossings = 0, planned = 0;
-    for (const sim::InitialState& initial : f.Shots(20, 3)) {
+    for (const sim::InitialState& initial : f.Shots(20 / kSweepDivisor, 3)) {
       physics::Trajectory flight;
       f.world.predictor().Predict(initial.shot.State(), 0.0, 3.0, 0.001, flight);
       const auto bounce = f.world.predictor().Landing(flight, physics::TableHalf::kRobot);
@@ -138,8 +141,8 @@ TEST(HitPlanner, MeetsTheBallWhereItIsHighestInTheStrikeWindow) {
         ++planned;
       }
     }
-    EXPECT_GE(crossings, 10) << x;
-    EXPECT_GE(planned, 3) << x;
+    EXPECT_GE(crossings, 10 / kSweepDivisor) << x;
+    EXPECT_GE(planned, 3 / kSweepDivisor) << x;
   }
 }
 
