@@ -26,13 +26,14 @@ StrikeSolver::StrikeSolver(const physics::BallPredictor& predictor,
 
 StrikeSolver::Face StrikeSolver::FaceFor(const BallState& ball, const StrikeTarget& target,
                                          double tilt) {
-  const Eigen::Vector2d aim = (target.landing - ball.p.head<2>()).normalized();
-  return {aim, tilt, std::atan2(aim.y(), aim.x())};
+  const Eigen::Vector2d to_target = target.landing - ball.p.head<2>();
+  const double aim = std::atan2(to_target.y(), to_target.x());
+  return {aim, tilt, aim};
 }
 
 Eigen::Vector3d StrikeSolver::AimedNormal(const BallState& ball, Face& face, double speed,
                                           physics::ContactOutcome& hit) {
-  const double aimed = std::atan2(face.aim.y(), face.aim.x());
+  const double aimed = face.aim;
   const double c = std::cos(face.tilt);
   const double s = std::sin(face.tilt);
   Eigen::Vector3d normal;

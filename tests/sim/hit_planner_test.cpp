@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -41,6 +42,12 @@ struct HitFixture {
       return std::nullopt;
     return contact->p;
   }
+  // The time of the first contact in `flight` after t (infinity: none).
+  static double NextContact(const physics::Trajectory& flight, double t) {
+    for (const physics::ContactEvent& e : flight.events)
+      if (e.t > t + 1e-6) return e.t;
+    return std::numeric_limits<double>::infinity();
+  }
   // |x| of that contact, NaN without one.
   double LandingDepth(const sim::Stroke& stroke) const {
     const auto p = Landing(stroke);
@@ -62,12 +69,10 @@ TEST(StrikeSolver, TheBallLeavesTheFaceHeadingForTheTargetAndLandsBesideIt) {
       continue;
     }
     const sim::Stroke& stroke = plan.stroke;
-    const Eigen::Vector2d aim =
-        (request.target.landing - plan.racket.translation().head<2>()).normalized();
+    const Eigen::Vector2d aim = (request.target.landing - stroke.after.p.head<2>()).normalized();
     const Eigen::Vector2d heading = stroke.after.v.head<2>().normalized();
-    // The ball's heading, not the normal's, points at the target (to the secant's 1 mrad; the
-    // racket's translation is the ball's minus a bit along the normal, hence the slack).
-    EXPECT_LT(std::abs(aim.x() * heading.y() - aim.y() * heading.x()), 0.02);
+    // The ball's heading, not the normal's, points at the target (to the secant's 1 mrad).
+    EXPECT_LT(std::abs(aim.x() * heading.y() - aim.y() * heading.x()), 2e-3);
     const auto landing = f.Landing(stroke);
     ASSERT_TRUE(landing.has_value());
     EXPECT_NEAR(landing->x(), 0.9, sim::StrikeSolver::kLandingCheck);
@@ -101,9 +106,7 @@ TEST(HitPlanner, MeetsTheBallWhereItIsHighestInTheStrikeWindow) {
     ASSERT_TRUE(at.has_value());
     EXPECT_LE(at->p.x(), request.window.near + 1e-6);
     EXPECT_GE(at->p.x(), request.window.far - 1e-6);
-    double t_next = 1e9;
-    for (const physics::ContactEvent& e : flight.events)
-      if (e.t > plan.t_bounce + 1e-6 && t_next == 1e9) t_next = e.t;
+    const double t_next = HitFixture::NextContact(flight, plan.t_bounce);
     for (const physics::TrajectorySample& s : flight.samples) {
       if (s.t <= plan.t_bounce || s.t >= t_next) continue;
       if (s.state.p.x() > request.window.near || s.state.p.x() < request.window.far) continue;
@@ -127,10 +130,8 @@ TEST(HitPlanner, MeetsTheBallWhereItIsHighestInTheStrikeWindow) {
       f.world.predictor().Predict(initial.shot.State(), 0.0, 3.0, 0.001, flight);
       const auto bounce = f.world.predictor().Landing(flight, physics::TableHalf::kRobot);
       const auto crossing = f.world.predictor().FirstCrossingX(flight, x);
-      double t_next = 1e9;
-      for (const physics::ContactEvent& e : flight.events)
-        if (bounce && e.t > bounce->t + 1e-6 && t_next == 1e9) t_next = e.t;
-      const bool crosses = bounce && crossing && crossing->t > bounce->t && crossing->t < t_next;
+      const bool crosses = bounce && crossing && crossing->t > bounce->t &&
+                           crossing->t < HitFixture::NextContact(flight, bounce->t);
       sim::HitPlan plan;
       const sim::HitPlanStatus status =
           f.planner.Plan(initial.shot.State(), 0.0, plane, f.seed, plan);

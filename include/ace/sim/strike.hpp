@@ -86,12 +86,12 @@ class StrikeSolver {
 
  private:
   // The face searched: tilted up by `tilt`, turned so that the ball heads along `aim` (the
-  // horizontal unit vector from the ball to the aimed point). `heading` is the normal's heading
-  // last found for that (the aim's to begin with): each speed's correction starts from it.
+  // heading from the ball to the aimed point). `heading` is the normal's heading last found for
+  // that (the aim to begin with): each speed's correction starts from it. Headings in [rad].
   struct Face {
-    Eigen::Vector2d aim = Eigen::Vector2d::UnitX();
+    double aim = 0.0;
     double tilt = 0.0;
-    double heading = 0.0;  // [rad]
+    double heading = 0.0;
   };
   static Face FaceFor(const physics::BallState& ball, const StrikeTarget& target, double tilt);
   std::optional<Stroke> SolveAtTilt(const physics::BallState& ball, physics::TableHalf striker,
